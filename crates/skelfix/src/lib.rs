@@ -1,0 +1,18 @@
+//! skelfix: turns jittery, occlusion-broken depth-camera skeletons into smooth, mocap-like
+//! motion, after Park, Moon & Suh, "Tracking Human-like Natural Motion Using Deep Recurrent
+//! Neural Networks" (2016).
+//!
+//! Layout: [`skeleton`] (joint tables, frames, transforms, alignment), [`io`] (formats),
+//! [`dataset`] (paired Kinect/mocap data), [`metrics`].
+
+pub mod dataset;
+pub mod error;
+pub mod io;
+pub mod math;
+pub mod metrics;
+pub mod rng;
+pub mod skeleton;
+
+pub use error::{Error, Result};
+pub use math::Vec3;
+pub use skeleton::{Frame, JointId, Sequence, TrackingState};

@@ -1,0 +1,222 @@
+//! Frames and sequences of skeletons.
+
+use super::joints::{JointId, JointMask, N_JOINTS};
+use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// How sure the tracker is of a joint, with the Kinect SDK's numbering
+/// (`TrackingState_NotTracked` = 0, `Inferred` = 1, `Tracked` = 2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u8)]
+pub enum TrackingState {
+    #[default]
+    NotTracked = 0,
+    Inferred = 1,
+    Tracked = 2,
+}
+
+impl TrackingState {
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+    pub fn from_code(c: u8) -> Option<Self> {
+        match c {
+            0 => Some(TrackingState::NotTracked),
+            1 => Some(TrackingState::Inferred),
+            2 => Some(TrackingState::Tracked),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            TrackingState::NotTracked => "not_tracked",
+            TrackingState::Inferred => "inferred",
+            TrackingState::Tracked => "tracked",
+        }
+    }
+    /// Accepts the SDK words (`Tracked`, `Inferred`, `NotTracked`), snake_case, the codes 0/1/2,
+    /// and the booleans some exporters write (`True` = tracked, `False` = not tracked).
+    pub fn parse(s: &str) -> Option<Self> {
+        let t = s.trim();
+        if let Ok(c) = t.parse::<u8>() {
+            return Self::from_code(c);
+        }
+        match t.to_ascii_lowercase().replace(['_', ' '], "").as_str() {
+            "tracked" | "true" => Some(TrackingState::Tracked),
+            "inferred" => Some(TrackingState::Inferred),
+            "nottracked" | "false" | "none" => Some(TrackingState::NotTracked),
+            _ => None,
+        }
+    }
+    /// A position exists (tracked or inferred).
+    pub fn has_position(self) -> bool {
+        self != TrackingState::NotTracked
+    }
+}
+
+/// One skeleton at one instant: a time in seconds and all 25 Kinect v2 joints in metres.
+/// Joints the source lacks, or lost in this frame, are `NotTracked` and their position is
+/// meaningless (kept at zero). Fixed-size, so copying a frame never allocates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// Seconds from the start of the recording.
+    pub time: f64,
+    pub positions: [Vec3; N_JOINTS],
+    pub states: [TrackingState; N_JOINTS],
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Frame {
+            time: 0.0,
+            positions: [Vec3::ZERO; N_JOINTS],
+            states: [TrackingState::NotTracked; N_JOINTS],
+        }
+    }
+}
+
+impl Frame {
+    pub fn at(time: f64) -> Self {
+        Frame {
+            time,
+            ..Frame::default()
+        }
+    }
+    pub fn position(&self, j: JointId) -> Vec3 {
+        self.positions[j.index()]
+    }
+    pub fn state(&self, j: JointId) -> TrackingState {
+        self.states[j.index()]
+    }
+    /// The joint's position if it has one.
+    pub fn get(&self, j: JointId) -> Option<Vec3> {
+        self.states[j.index()]
+            .has_position()
+            .then(|| self.positions[j.index()])
+    }
+    pub fn set(&mut self, j: JointId, p: Vec3, s: TrackingState) {
+        self.positions[j.index()] = p;
+        self.states[j.index()] = s;
+    }
+    /// Mark a joint as lost.
+    pub fn clear(&mut self, j: JointId) {
+        self.positions[j.index()] = Vec3::ZERO;
+        self.states[j.index()] = TrackingState::NotTracked;
+    }
+    /// Joints with a position in this frame.
+    pub fn valid_mask(&self) -> JointMask {
+        let mut m = JointMask::EMPTY;
+        for j in JointId::ALL {
+            if self.states[j.index()].has_position() {
+                m.insert(j);
+            }
+        }
+        m
+    }
+}
+
+/// Where a sequence came from (for `inspect` and reports).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SourceInfo {
+    /// Format id, e.g. `"skelfix-csv"`, `"ui-prmd-kinect"`, `"bvh"`.
+    pub format: String,
+    /// Joint set of the source, e.g. `"kinect-v2"`, `"cmu-3dsmax"`.
+    pub joint_set: String,
+}
+
+/// A recording: frames in time order, and the Kinect v2 joints its source provides.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sequence {
+    pub frames: Vec<Frame>,
+    /// Joints the source carries at all (a frame may still lose some of them).
+    pub joints: JointMask,
+    pub source: SourceInfo,
+}
+
+impl Sequence {
+    pub fn new(joints: JointMask, source: SourceInfo) -> Self {
+        Sequence {
+            frames: Vec::new(),
+            joints,
+            source,
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.frames.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.frames.is_empty()
+    }
+    /// Seconds from the first to the last frame.
+    pub fn duration(&self) -> f64 {
+        match (self.frames.first(), self.frames.last()) {
+            (Some(a), Some(b)) => b.time - a.time,
+            _ => 0.0,
+        }
+    }
+    /// Median frame interval in seconds (`None` with fewer than two frames).
+    pub fn median_frame_time(&self) -> Option<f64> {
+        let mut dts: Vec<f64> = self
+            .frames
+            .windows(2)
+            .map(|w| w[1].time - w[0].time)
+            .collect();
+        crate::math::median(&mut dts)
+    }
+    /// Frame rate from the median interval, Hz.
+    pub fn rate(&self) -> Option<f64> {
+        self.median_frame_time()
+            .filter(|dt| *dt > 0.0)
+            .map(|dt| 1.0 / dt)
+    }
+    /// Checks what every consumer relies on: strictly increasing finite times and finite
+    /// positions for every joint that has one. The error names the frame and joint.
+    pub fn validate(&self) -> crate::Result<()> {
+        let mut prev = f64::NEG_INFINITY;
+        for (i, f) in self.frames.iter().enumerate() {
+            if !f.time.is_finite() {
+                return Err(crate::Error::Data(format!("frame {i}: time is {}", f.time)));
+            }
+            if f.time <= prev {
+                return Err(crate::Error::Data(format!(
+                    "frame {i}: time {} s does not increase (previous {} s)",
+                    f.time, prev
+                )));
+            }
+            prev = f.time;
+            for j in JointId::ALL {
+                if f.states[j.index()].has_position() && !f.positions[j.index()].is_finite() {
+                    return Err(crate::Error::Data(format!(
+                        "frame {i}, joint {}: position {:?} is not finite",
+                        j.name(),
+                        f.positions[j.index()]
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+    /// Applies `f` to every valid joint position (e.g. a rigid transform or a unit change).
+    pub fn map_positions(&mut self, f: impl Fn(Vec3) -> Vec3) {
+        for fr in &mut self.frames {
+            for j in 0..N_JOINTS {
+                if fr.states[j].has_position() {
+                    fr.positions[j] = f(fr.positions[j]);
+                }
+            }
+        }
+    }
+    /// Mirror the body: negate x and swap left and right joints (fixes a mirrored recording).
+    pub fn mirror_x(&mut self) {
+        for fr in &mut self.frames {
+            let old = *fr;
+            for j in JointId::ALL {
+                let m = j.mirror();
+                let p = old.positions[m.index()];
+                fr.positions[j.index()] = Vec3::new(-p.x, p.y, p.z);
+                fr.states[j.index()] = old.states[m.index()];
+            }
+        }
+    }
+}

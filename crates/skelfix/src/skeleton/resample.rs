@@ -1,0 +1,319 @@
+//! Resampling a sequence onto new timestamps, per joint, with gaps and irregular input times.
+//!
+//! Downsampling (source rate well above the target, e.g. 100 Hz Vicon to 30 Hz) is anti-aliased
+//! with a Lanczos-3 kernel whose cutoff is the target's Nyquist frequency, evaluated directly at
+//! each output time over the valid source samples and normalised by the weight it found; so
+//! irregular timestamps and isolated missing samples need no special case. Otherwise joints are
+//! interpolated linearly. A joint stays `NotTracked` at an output time unless valid source
+//! samples bracket that time within `max_gap` seconds.
+
+use super::frame::{Frame, Sequence, TrackingState};
+use super::joints::{JointId, N_JOINTS};
+use crate::math::Vec3;
+use crate::{Error, Result};
+
+/// How to resample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ResampleOptions {
+    /// Output rate in Hz for [`resample`]; for [`sample_at`] the rate the kernel assumes.
+    pub rate: f64,
+    /// Longest gap (seconds) between valid source samples that is bridged. Default 0.25 s.
+    pub max_gap: f64,
+    /// Low-pass before decimating when the source is faster than 1.25x the target. Default on.
+    pub anti_alias: bool,
+}
+
+impl Default for ResampleOptions {
+    fn default() -> Self {
+        ResampleOptions {
+            rate: 30.0,
+            max_gap: 0.25,
+            anti_alias: true,
+        }
+    }
+}
+
+impl ResampleOptions {
+    fn check(&self) -> Result<()> {
+        if !(self.rate.is_finite() && self.rate > 0.0) {
+            return Err(Error::config(
+                "rate",
+                self.rate,
+                "must be a positive frame rate in Hz",
+            ));
+        }
+        if !(self.max_gap.is_finite() && self.max_gap >= 0.0) {
+            return Err(Error::config(
+                "max_gap",
+                self.max_gap,
+                "must be >= 0 seconds",
+            ));
+        }
+        Ok(())
+    }
+}
+
+const LANCZOS_LOBES: f64 = 3.0;
+
+fn sinc(x: f64) -> f64 {
+    if x.abs() < 1e-12 {
+        1.0
+    } else {
+        let px = std::f64::consts::PI * x;
+        px.sin() / px
+    }
+}
+
+/// Lanczos-3 window-sinc, argument in output-sample units.
+fn lanczos(x: f64) -> f64 {
+    if x.abs() >= LANCZOS_LOBES {
+        0.0
+    } else {
+        sinc(x) * sinc(x / LANCZOS_LOBES)
+    }
+}
+
+/// Resamples onto a regular grid at `opts.rate` from the first frame's time to the last.
+pub fn resample(seq: &Sequence, opts: &ResampleOptions) -> Result<Sequence> {
+    opts.check()?;
+    let (Some(first), Some(last)) = (seq.frames.first(), seq.frames.last()) else {
+        return Ok(Sequence::new(seq.joints, seq.source.clone()));
+    };
+    let dt = 1.0 / opts.rate;
+    let n = ((last.time - first.time) / dt + 1e-9).floor() as usize + 1;
+    let times: Vec<f64> = (0..n).map(|i| first.time + i as f64 * dt).collect();
+    sample_at(seq, &times, opts)
+}
+
+/// The sequence's joints at arbitrary increasing `times` (seconds).
+pub fn sample_at(seq: &Sequence, times: &[f64], opts: &ResampleOptions) -> Result<Sequence> {
+    opts.check()?;
+    seq.validate()?;
+    let mut out = Sequence::new(seq.joints, seq.source.clone());
+    out.frames = times.iter().map(|&t| Frame::at(t)).collect();
+    let src_rate = seq.rate().unwrap_or(opts.rate);
+    let filter = opts.anti_alias && src_rate > 1.25 * opts.rate;
+
+    let mut ts: Vec<f64> = Vec::with_capacity(seq.len());
+    let mut ps: Vec<Vec3> = Vec::with_capacity(seq.len());
+    let mut ss: Vec<TrackingState> = Vec::with_capacity(seq.len());
+    for j in seq.joints.iter() {
+        ts.clear();
+        ps.clear();
+        ss.clear();
+        for f in &seq.frames {
+            if let Some(p) = f.get(j) {
+                ts.push(f.time);
+                ps.push(p);
+                ss.push(f.state(j));
+            }
+        }
+        if ts.is_empty() {
+            continue;
+        }
+        for (k, &t) in times.iter().enumerate() {
+            if let Some((p, s)) = sample_joint(&ts, &ps, &ss, t, opts, filter) {
+                out.frames[k].set(j, p, s);
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn sample_joint(
+    ts: &[f64],
+    ps: &[Vec3],
+    ss: &[TrackingState],
+    t: f64,
+    opts: &ResampleOptions,
+    filter: bool,
+) -> Option<(Vec3, TrackingState)> {
+    // Bracket: last valid sample at or before t, first at or after.
+    let hi = ts.partition_point(|&x| x < t);
+    let exact = hi < ts.len() && (ts[hi] - t).abs() < 1e-9;
+    let (lo, hi) = if exact {
+        (hi, hi)
+    } else {
+        if hi == 0 || hi == ts.len() {
+            return None;
+        }
+        (hi - 1, hi)
+    };
+    if ts[hi] - ts[lo] > opts.max_gap {
+        return None;
+    }
+    let state = if ss[lo] == TrackingState::Tracked && ss[hi] == TrackingState::Tracked {
+        TrackingState::Tracked
+    } else {
+        TrackingState::Inferred
+    };
+    if !filter {
+        if lo == hi {
+            return Some((ps[lo], state));
+        }
+        let w = (t - ts[lo]) / (ts[hi] - ts[lo]);
+        return Some((ps[lo].lerp(ps[hi], w), state));
+    }
+    let support = LANCZOS_LOBES / opts.rate;
+    let start = ts.partition_point(|&x| x < t - support);
+    let mut acc = Vec3::ZERO;
+    let mut wsum = 0.0;
+    for i in start..ts.len() {
+        if ts[i] > t + support {
+            break;
+        }
+        let w = lanczos((ts[i] - t) * opts.rate);
+        acc += ps[i] * w;
+        wsum += w;
+    }
+    (wsum > 1e-6).then(|| (acc * (1.0 / wsum), state))
+}
+
+/// Value of one joint at time `t` by linear interpolation (no filtering), `None` outside the
+/// valid range or across a gap longer than `max_gap`. For fast repeated queries (time search)
+/// on an already smooth reference.
+pub fn interpolate_joint(seq: &Sequence, j: JointId, t: f64, max_gap: f64) -> Option<Vec3> {
+    let frames = &seq.frames;
+    let hi = frames.partition_point(|f| f.time < t);
+    if hi < frames.len() && (frames[hi].time - t).abs() < 1e-9 {
+        return frames[hi].get(j);
+    }
+    if hi == 0 || hi == frames.len() {
+        return None;
+    }
+    let (a, b) = (&frames[hi - 1], &frames[hi]);
+    let (pa, pb) = (a.get(j)?, b.get(j)?);
+    if b.time - a.time > max_gap {
+        return None;
+    }
+    Some(pa.lerp(pb, (t - a.time) / (b.time - a.time)))
+}
+
+/// All joints at time `t` by linear interpolation; joints that cannot be interpolated are
+/// `NotTracked`.
+pub fn interpolate_frame(seq: &Sequence, t: f64, max_gap: f64) -> Frame {
+    let mut f = Frame::at(t);
+    for j in seq.joints.iter() {
+        if let Some(p) = interpolate_joint(seq, j, t, max_gap) {
+            f.set(j, p, TrackingState::Tracked);
+        }
+    }
+    f
+}
+
+/// Number of joints in the canonical body (re-exported for callers that size buffers).
+pub const fn n_joints() -> usize {
+    N_JOINTS
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::frame::SourceInfo;
+    use crate::skeleton::joints::JointMask;
+
+    fn sine_sequence(rate: f64, seconds: f64, freq: f64) -> Sequence {
+        let mut s = Sequence::new(JointMask::of(&[JointId::WristLeft]), SourceInfo::default());
+        let n = (seconds * rate) as usize;
+        for i in 0..n {
+            let t = i as f64 / rate;
+            let mut f = Frame::at(t);
+            let x = (std::f64::consts::TAU * freq * t).sin();
+            f.set(
+                JointId::WristLeft,
+                Vec3::new(x, 0.0, 0.0),
+                TrackingState::Tracked,
+            );
+            s.frames.push(f);
+        }
+        s
+    }
+
+    #[test]
+    fn slow_motion_survives_downsampling() {
+        // A 1 Hz motion at 100 Hz, resampled to 30 Hz: the kernel must pass it (error < 1%).
+        let s = sine_sequence(100.0, 4.0, 1.0);
+        let r = resample(&s, &ResampleOptions::default()).unwrap();
+        assert!((r.rate().unwrap() - 30.0).abs() < 1e-6);
+        for f in &r.frames[10..r.len() - 10] {
+            let want = (std::f64::consts::TAU * f.time).sin();
+            let got = f.position(JointId::WristLeft).x;
+            assert!((got - want).abs() < 0.01, "t={} {got} vs {want}", f.time);
+        }
+    }
+
+    #[test]
+    fn aliasing_frequency_is_suppressed() {
+        // 27 Hz at 100 Hz would alias to 3 Hz at 30 Hz; anti-aliasing keeps it below 10%.
+        let s = sine_sequence(100.0, 4.0, 27.0);
+        let r = resample(&s, &ResampleOptions::default()).unwrap();
+        let peak = r.frames[10..r.len() - 10]
+            .iter()
+            .map(|f| f.position(JointId::WristLeft).x.abs())
+            .fold(0.0, f64::max);
+        assert!(peak < 0.1, "aliased amplitude {peak}");
+        let plain = resample(
+            &s,
+            &ResampleOptions {
+                anti_alias: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let plain_peak = plain
+            .frames
+            .iter()
+            .map(|f| f.position(JointId::WristLeft).x.abs())
+            .fold(0.0, f64::max);
+        assert!(
+            plain_peak > 0.5,
+            "without filtering the alias is there: {plain_peak}"
+        );
+    }
+
+    #[test]
+    fn gaps_and_irregular_times() {
+        let mut s = sine_sequence(30.0, 2.0, 0.5);
+        // Drop frames 10..14 (a 0.17 s hole) and 30..50 (0.7 s hole), and jitter the times.
+        for (i, f) in s.frames.iter_mut().enumerate() {
+            f.time += 0.004 * ((i * 7919) % 5) as f64 / 5.0;
+            if (10..14).contains(&i) || (30..50).contains(&i) {
+                f.clear(JointId::WristLeft);
+            }
+        }
+        let r = resample(&s, &ResampleOptions::default()).unwrap();
+        let at = |t: f64| {
+            r.frames
+                .iter()
+                .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
+                .unwrap()
+        };
+        assert!(
+            at(12.0 / 30.0).get(JointId::WristLeft).is_some(),
+            "short gap bridged"
+        );
+        assert!(
+            at(40.0 / 30.0).get(JointId::WristLeft).is_none(),
+            "long gap stays a gap"
+        );
+        let f = at(12.0 / 30.0);
+        let want = (std::f64::consts::TAU * 0.5 * f.time).sin();
+        // Linear interpolation over the 0.17 s hole errs by at most h^2/8 * max|x''| = 0.034,
+        // plus up to 0.0032 s of time jitter times the slope pi: 0.01. So 0.05 bounds it.
+        assert!((f.position(JointId::WristLeft).x - want).abs() < 0.05);
+    }
+
+    #[test]
+    fn bad_rate_is_a_config_error() {
+        let s = sine_sequence(30.0, 1.0, 1.0);
+        let e = resample(
+            &s,
+            &ResampleOptions {
+                rate: 0.0,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("rate"), "{e}");
+    }
+}
