@@ -1,0 +1,248 @@
+//! The canonical CSV: one frame a row.
+//!
+//! ```text
+//! # skelfix-csv 1; units: metres, seconds; state: 0 not tracked, 1 inferred, 2 tracked
+//! time,SpineBase_x,SpineBase_y,SpineBase_z,SpineBase_state,SpineMid_x,...
+//! 0.000000,0.0887,-0.0949,2.2566,2,...
+//! ```
+//! Lines starting with `#` are comments. The header names the joints present (Kinect v2 SDK
+//! names, any order, any subset). A `_state` column is optional (absent: tracked). A not-tracked
+//! joint may leave x, y, z empty. NaN, infinities and non-numbers are errors naming the line and
+//! column; so is a row whose field count differs from the header's.
+
+use super::text::{parse_number, read_text};
+use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
+use crate::{Error, Result, Vec3};
+use std::fmt::Write as _;
+use std::path::Path;
+
+#[derive(Clone, Copy)]
+enum Column {
+    Time,
+    Coord(JointId, usize),
+    State(JointId),
+}
+
+pub fn read(path: &Path) -> Result<Sequence> {
+    parse(path, &read_text(path)?)
+}
+
+pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim_start().starts_with('#') && !l.trim().is_empty());
+    let (hline, header) = lines
+        .next()
+        .ok_or_else(|| Error::format(path, "no header row"))?;
+    let mut cols = Vec::new();
+    let mut joints = JointMask::EMPTY;
+    let mut has_state = JointMask::EMPTY;
+    for name in header.split(',').map(str::trim) {
+        if name.eq_ignore_ascii_case("time") {
+            cols.push(Column::Time);
+            continue;
+        }
+        let (joint, suffix) = name.rsplit_once('_').ok_or_else(|| {
+            Error::parse(
+                path,
+                hline + 1,
+                format!("header column {name:?} is not <Joint>_<x|y|z|state>"),
+            )
+        })?;
+        let j = JointId::from_name(joint).ok_or_else(|| {
+            Error::parse(
+                path,
+                hline + 1,
+                format!("header column {name:?}: {joint:?} is not a Kinect v2 joint"),
+            )
+        })?;
+        joints.insert(j);
+        cols.push(match suffix.to_ascii_lowercase().as_str() {
+            "x" => Column::Coord(j, 0),
+            "y" => Column::Coord(j, 1),
+            "z" => Column::Coord(j, 2),
+            "state" => {
+                has_state.insert(j);
+                Column::State(j)
+            }
+            _ => {
+                return Err(Error::parse(
+                    path,
+                    hline + 1,
+                    format!("header column {name:?}: unknown suffix {suffix:?}"),
+                ))
+            }
+        });
+    }
+    if !cols.iter().any(|c| matches!(c, Column::Time)) {
+        return Err(Error::parse(path, hline + 1, "header has no `time` column"));
+    }
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let mut seq = Sequence::new(
+        joints,
+        SourceInfo {
+            format: "skelfix-csv".into(),
+            joint_set: "kinect-v2".into(),
+        },
+    );
+    for (ln, line) in lines {
+        let line_no = ln + 1;
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != cols.len() {
+            return Err(Error::parse(
+                path,
+                line_no,
+                format!(
+                    "{} fields, but the header has {} columns",
+                    fields.len(),
+                    cols.len()
+                ),
+            ));
+        }
+        let mut f = Frame::default();
+        let mut coords = [[None::<f64>; 3]; crate::skeleton::N_JOINTS];
+        for j in joints.iter() {
+            if !has_state.contains(j) {
+                f.states[j.index()] = TrackingState::Tracked;
+            }
+        }
+        for (k, (col, field)) in cols.iter().zip(&fields).enumerate() {
+            let what = || format!("column {} ({})", k + 1, names[k]);
+            match *col {
+                Column::Time => f.time = parse_number(path, line_no, field, &what)?,
+                Column::Coord(j, axis) => {
+                    if !field.trim().is_empty() {
+                        coords[j.index()][axis] = Some(parse_number(path, line_no, field, &what)?);
+                    }
+                }
+                Column::State(j) => {
+                    f.states[j.index()] = TrackingState::parse(field).ok_or_else(|| {
+                        Error::parse(
+                            path,
+                            line_no,
+                            format!("{}: {:?} is not a tracking state", what(), field.trim()),
+                        )
+                    })?;
+                }
+            }
+        }
+        for j in joints.iter() {
+            match coords[j.index()] {
+                [Some(x), Some(y), Some(z)] => f.positions[j.index()] = Vec3::new(x, y, z),
+                _ if f.states[j.index()] == TrackingState::NotTracked => {}
+                _ => {
+                    return Err(Error::parse(
+                        path,
+                        line_no,
+                        format!("joint {}: missing coordinate for a tracked joint", j.name()),
+                    ))
+                }
+            }
+        }
+        seq.frames.push(f);
+    }
+    seq.validate()
+        .map_err(|e| Error::format(path, e.to_string()))?;
+    Ok(seq)
+}
+
+/// Writes the canonical CSV with the joints the sequence carries.
+pub fn write(path: &Path, seq: &Sequence) -> Result<()> {
+    std::fs::write(path, to_string(seq)).map_err(|e| Error::io(path, e))
+}
+
+pub fn to_string(seq: &Sequence) -> String {
+    let mut s = String::from("# skelfix-csv 1; units: metres, seconds; state: 0 not tracked, 1 inferred, 2 tracked\ntime");
+    for j in seq.joints.iter() {
+        let n = j.name();
+        let _ = write!(s, ",{n}_x,{n}_y,{n}_z,{n}_state");
+    }
+    s.push('\n');
+    for f in &seq.frames {
+        let _ = write!(s, "{:.6}", f.time);
+        for j in seq.joints.iter() {
+            match f.get(j) {
+                Some(p) => {
+                    let _ = write!(s, ",{:.6},{:.6},{:.6},{}", p.x, p.y, p.z, f.state(j).code());
+                }
+                None => s.push_str(",,,,0"),
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Sequence {
+        let mut s = Sequence::new(
+            JointMask::of(&[JointId::SpineBase, JointId::WristLeft]),
+            SourceInfo::default(),
+        );
+        for i in 0..3 {
+            let mut f = Frame::at(i as f64 / 30.0);
+            f.set(
+                JointId::SpineBase,
+                Vec3::new(0.1, 0.2, 2.0 + i as f64),
+                TrackingState::Tracked,
+            );
+            if i != 1 {
+                f.set(
+                    JointId::WristLeft,
+                    Vec3::new(-0.3, 0.5, 2.1),
+                    TrackingState::Inferred,
+                );
+            }
+            s.frames.push(f);
+        }
+        s
+    }
+
+    #[test]
+    fn round_trip() {
+        let s = sample();
+        let back = parse(Path::new("t.csv"), &to_string(&s)).unwrap();
+        assert_eq!(back.joints, s.joints);
+        assert_eq!(back.len(), 3);
+        for (a, b) in s.frames.iter().zip(&back.frames) {
+            assert!((a.time - b.time).abs() < 1e-6);
+            for j in s.joints.iter() {
+                assert_eq!(a.state(j), b.state(j));
+                assert!((a.position(j) - b.position(j)).norm() < 1e-5);
+            }
+        }
+    }
+
+    #[test]
+    fn errors_name_line_and_column() {
+        let p = Path::new("bad.csv");
+        let e = parse(p, "time,SpineBase_x,SpineBase_y,SpineBase_z\n0,1,2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.csv:2") && e.contains("3 fields"), "{e}");
+        let e = parse(p, "time,SpineBase_x,SpineBase_y,SpineBase_z\n0,1,abc,3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.csv:2") && e.contains("SpineBase_y") && e.contains("\"abc\""),
+            "{e}"
+        );
+        let e = parse(p, "time,SpineBase_x,SpineBase_y,SpineBase_z\n0,1,NaN,3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.csv:2") && e.contains("not finite"), "{e}");
+        let e = parse(p, "time,Spline_x\n").unwrap_err().to_string();
+        assert!(e.contains("Spline"), "{e}");
+        let e = parse(
+            p,
+            "time,SpineBase_x,SpineBase_y,SpineBase_z\n1,1,2,3\n0,1,2,3\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("does not increase"), "{e}");
+    }
+}

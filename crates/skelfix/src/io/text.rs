@@ -1,0 +1,125 @@
+//! Reading a file as text whatever its wrapping: gzip (detected by its magic bytes, not its
+//! name), UTF-16 with or without a byte-order mark (the Kinect SDK's JSON), or UTF-8.
+
+use crate::{Error, Result};
+use std::io::Read;
+use std::path::Path;
+
+/// The whole file as a `String`. A truncated or corrupt gzip stream is an error naming the file.
+pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    decode_text(path, bytes)
+}
+
+pub(crate) fn decode_text(path: &Path, bytes: Vec<u8>) -> Result<String> {
+    let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
+        let mut out = Vec::with_capacity(bytes.len() * 4);
+        flate2::read::MultiGzDecoder::new(&bytes[..])
+            .read_to_end(&mut out)
+            .map_err(|e| Error::format(path, format!("truncated or corrupt gzip stream: {e}")))?;
+        out
+    } else {
+        bytes
+    };
+    if let Some(s) = decode_utf16(&bytes) {
+        return Ok(s);
+    }
+    let bytes = bytes
+        .strip_prefix(&[0xEF, 0xBB, 0xBF])
+        .map(<[u8]>::to_vec)
+        .unwrap_or(bytes);
+    String::from_utf8(bytes).map_err(|e| {
+        Error::format(
+            path,
+            format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
+}
+
+/// UTF-16 by BOM, or by the pattern of zero bytes an ASCII-heavy UTF-16 text shows.
+fn decode_utf16(b: &[u8]) -> Option<String> {
+    let (le, body) = if b.starts_with(&[0xFF, 0xFE]) {
+        (true, &b[2..])
+    } else if b.starts_with(&[0xFE, 0xFF]) {
+        (false, &b[2..])
+    } else if b.len() >= 4 && b.len() % 2 == 0 {
+        let probe = &b[..b.len().min(64)];
+        let odd_zero = probe.iter().skip(1).step_by(2).all(|&x| x == 0);
+        let even_zero = probe.iter().step_by(2).all(|&x| x == 0);
+        if odd_zero && !even_zero {
+            (true, b)
+        } else if even_zero && !odd_zero {
+            (false, b)
+        } else {
+            return None;
+        }
+    } else {
+        return None;
+    };
+    if body.len() % 2 != 0 {
+        return None;
+    }
+    let units: Vec<u16> = body
+        .chunks_exact(2)
+        .map(|c| {
+            if le {
+                u16::from_le_bytes([c[0], c[1]])
+            } else {
+                u16::from_be_bytes([c[0], c[1]])
+            }
+        })
+        .collect();
+    String::from_utf16(&units).ok()
+}
+
+/// Parses one numeric field, rejecting NaN and infinities: the error says which column.
+pub(crate) fn parse_number(
+    path: &Path,
+    line: usize,
+    field: &str,
+    what: &dyn Fn() -> String,
+) -> Result<f64> {
+    let t = field.trim();
+    match t.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(Error::parse(
+            path,
+            line,
+            format!("{}: value {v} is not finite", what()),
+        )),
+        Err(_) => Err(Error::parse(
+            path,
+            line,
+            format!("{}: {t:?} is not a number", what()),
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gzip_utf16_and_plain() {
+        let p = Path::new("mem");
+        assert_eq!(decode_text(p, b"abc".to_vec()).unwrap(), "abc");
+        let utf16: Vec<u8> = "{\"a\":1}"
+            .encode_utf16()
+            .flat_map(u16::to_le_bytes)
+            .collect();
+        assert_eq!(decode_text(p, utf16).unwrap(), "{\"a\":1}");
+        let mut gz = Vec::new();
+        {
+            use std::io::Write;
+            let mut e = flate2::write::GzEncoder::new(&mut gz, flate2::Compression::fast());
+            e.write_all(b"1,2,3\n4,5,6\n").unwrap();
+        }
+        assert_eq!(decode_text(p, gz.clone()).unwrap(), "1,2,3\n4,5,6\n");
+        gz.truncate(gz.len() - 6);
+        let e = decode_text(p, gz).unwrap_err().to_string();
+        assert!(e.contains("truncated or corrupt gzip"), "{e}");
+    }
+}
