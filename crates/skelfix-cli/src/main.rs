@@ -1,1 +1,35 @@
-fn main() {}
+//! `skelfix`: the command-line front end. One module a subcommand.
+
+mod dataset;
+mod progress;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "skelfix",
+    version,
+    about = "Refine noisy depth-camera skeletons toward motion-capture quality"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Build a paired Kinect/mocap dataset from a public source.
+    #[command(subcommand)]
+    Dataset(dataset::DatasetCommand),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Dataset(c) => dataset::run(c),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
