@@ -7,10 +7,18 @@
 //! | `jsonl` | [`jsonl`] JSON Lines stream | yes | yes |
 //! | `ui-prmd-kinect` | [`ui_prmd`] positions + angles, FK | yes | |
 //! | `ui-prmd-vicon` | [`ui_prmd`] markers to joint centres | yes | |
+//! | `bvh` | [`bvh`] hierarchy + motion, FK, units, joint maps | yes | |
+//! | `kinect-json` | [`kinect_json`] SDK body frames (file or folder) | yes | |
+//! | `krajjat-tsv` | [`krajjat`] TSV with a key/value header | yes | |
+//! | `ntu` | [`ntu`] NTU RGB+D `.skeleton` | yes | |
 
+pub mod bvh;
 pub mod csv;
 pub mod joint_map;
 pub mod jsonl;
+pub mod kinect_json;
+pub mod krajjat;
+pub mod ntu;
 pub mod text;
 pub mod ui_prmd;
 
@@ -28,6 +36,10 @@ pub enum Format {
     Jsonl,
     UiPrmdKinect,
     UiPrmdVicon,
+    Bvh,
+    KinectJson,
+    KrajjatTsv,
+    Ntu,
 }
 
 impl Format {
@@ -37,6 +49,10 @@ impl Format {
             Format::Jsonl => "jsonl",
             Format::UiPrmdKinect => "ui-prmd-kinect",
             Format::UiPrmdVicon => "ui-prmd-vicon",
+            Format::Bvh => "bvh",
+            Format::KinectJson => "kinect-json",
+            Format::KrajjatTsv => "krajjat-tsv",
+            Format::Ntu => "ntu",
         }
     }
     pub fn from_id(id: &str) -> Option<Format> {
@@ -57,6 +73,8 @@ pub struct ReadOptions {
     pub format: Option<Format>,
     /// Joint map for formats with foreign joint names (BVH, TSV); guessed when absent.
     pub joint_map: Option<JointMap>,
+    /// BVH only: metres per file unit (inferred from the skeleton's height when absent).
+    pub bvh_unit_m: Option<f64>,
 }
 
 /// Tells the format from the file name, then from the first bytes of its content.
@@ -77,7 +95,18 @@ pub fn detect(path: &Path) -> Result<Format> {
     let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
     let commas = first.split(',').count();
     if first.trim_start().starts_with('{') {
-        return Ok(Format::Jsonl);
+        // One SDK body frame per file vs. one skelfix frame per line.
+        return Ok(if text.contains("\"Bodies\"") {
+            Format::KinectJson
+        } else {
+            Format::Jsonl
+        });
+    }
+    if first.trim_start().starts_with("HIERARCHY") {
+        return Ok(Format::Bvh);
+    }
+    if first.contains('\t') {
+        return Ok(Format::KrajjatTsv);
     }
     match commas {
         66 => Ok(Format::UiPrmdKinect),
@@ -108,6 +137,16 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Sequence> {
             ui_prmd::read_kinect(path, &angles)
         }
         Format::UiPrmdVicon => ui_prmd::read_vicon(path),
+        Format::Bvh => bvh::read(
+            path,
+            &bvh::BvhOptions {
+                unit_m: opts.bvh_unit_m,
+                joint_map: opts.joint_map.clone(),
+            },
+        ),
+        Format::KinectJson => kinect_json::read(path),
+        Format::KrajjatTsv => krajjat::read(path, opts.joint_map.as_ref()),
+        Format::Ntu => ntu::read(path),
     }
 }
 

@@ -1,0 +1,120 @@
+//! Tab-separated Kinect exports with a key/value header block (the Krajjat toolbox's format):
+//! `key<TAB>value` lines, then a `Timestamp<TAB>Head_X<TAB>Head_Y...` row, then one frame a row
+//! (timestamp in seconds, metres). Joint names go through a joint map (Kinect v2 by default),
+//! so other trackers' TSV exports read the same way. Empty cells mean a joint was lost.
+
+use super::joint_map::JointMap;
+use super::text::{parse_number, read_text};
+use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
+use crate::{Error, Result, Vec3};
+use std::path::Path;
+
+pub fn read(path: &Path, map: Option<&JointMap>) -> Result<Sequence> {
+    parse(path, &read_text(path)?, map)
+}
+
+pub fn parse(path: &Path, text: &str, map: Option<&JointMap>) -> Result<Sequence> {
+    let default_map = JointMap::builtin("kinect-v2").unwrap_or(JointMap {
+        name: "kinect-v2".into(),
+        joints: Default::default(),
+    });
+    let map = map.unwrap_or(&default_map);
+    let mut lines = text.lines().enumerate();
+    let (hline, header) = lines
+        .by_ref()
+        .find(|(_, l)| {
+            l.split('\t')
+                .next()
+                .is_some_and(|k| k.eq_ignore_ascii_case("timestamp"))
+        })
+        .ok_or_else(|| Error::format(path, "no \"Timestamp\" header row"))?;
+    let cols: Vec<&str> = header.split('\t').collect();
+    let mut slots: Vec<Option<(JointId, usize)>> = vec![None];
+    let mut mask = JointMask::EMPTY;
+    for c in &cols[1..] {
+        let slot = c.rsplit_once('_').and_then(|(name, axis)| {
+            let a = match axis.to_ascii_uppercase().as_str() {
+                "X" => 0,
+                "Y" => 1,
+                "Z" => 2,
+                _ => return None,
+            };
+            map.lookup(name)
+                .or_else(|| JointId::from_name(name))
+                .map(|j| (j, a))
+        });
+        if let Some((j, _)) = slot {
+            mask.insert(j);
+        }
+        slots.push(slot);
+    }
+    if mask.is_empty() {
+        return Err(Error::parse(
+            path,
+            hline + 1,
+            format!(
+                "no column maps to a Kinect v2 joint through map {:?}",
+                map.name
+            ),
+        ));
+    }
+    let mut seq = Sequence::new(
+        mask,
+        SourceInfo {
+            format: "krajjat-tsv".into(),
+            joint_set: map.name.clone(),
+        },
+    );
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split('\t').collect();
+        if fields.len() != cols.len() {
+            return Err(Error::parse(
+                path,
+                i + 1,
+                format!("{} fields, the header has {}", fields.len(), cols.len()),
+            ));
+        }
+        let mut f = Frame::at(parse_number(path, i + 1, fields[0], &|| {
+            "Timestamp".into()
+        })?);
+        let mut coords = [[None::<f64>; 3]; crate::skeleton::N_JOINTS];
+        for (k, field) in fields.iter().enumerate().skip(1) {
+            if let Some((j, a)) = slots[k] {
+                if !field.trim().is_empty() {
+                    coords[j.index()][a] =
+                        Some(parse_number(path, i + 1, field, &|| cols[k].to_string())?);
+                }
+            }
+        }
+        for j in mask.iter() {
+            if let [Some(x), Some(y), Some(z)] = coords[j.index()] {
+                f.set(j, Vec3::new(x, y, z), TrackingState::Tracked);
+            }
+        }
+        seq.frames.push(f);
+    }
+    seq.validate()
+        .map_err(|e| Error::format(path, e.to_string()))?;
+    Ok(seq)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_header_block_and_gaps() {
+        let text = "FrameID\t1\nsystem\tkinect\nTimestamp\tHead_X\tHead_Y\tHead_Z\tSpineMid_X\tSpineMid_Y\tSpineMid_Z\n0.0\t0.1\t0.7\t2.2\t0.1\t0.2\t2.2\n0.06\t\t\t\t0.1\t0.2\t2.3\n";
+        let s = parse(Path::new("k.tsv"), text, None).unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(s.frames[1].state(JointId::Head), TrackingState::NotTracked);
+        assert!((s.frames[1].position(JointId::SpineMid).z - 2.3).abs() < 1e-12);
+        let e = parse(Path::new("k.tsv"), &text.replace("0.7", "x"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("k.tsv:4") && e.contains("Head_Y"), "{e}");
+    }
+}
