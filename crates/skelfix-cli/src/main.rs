@@ -1,6 +1,7 @@
 //! `skelfix`: the command-line front end. One module a subcommand.
 
 mod dataset;
+mod inspect;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -18,6 +19,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Describe a recording: format, joints, rate, tracking states, bone lengths, jerk.
+    Inspect(inspect::InspectArgs),
+    /// Convert a recording in any supported format to canonical CSV or JSON Lines.
+    Convert(inspect::ConvertArgs),
     /// Build a paired Kinect/mocap dataset from a public source.
     #[command(subcommand)]
     Dataset(dataset::DatasetCommand),
@@ -26,6 +31,8 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Inspect(a) => inspect::inspect(a),
+        Command::Convert(a) => inspect::convert(a),
         Command::Dataset(c) => dataset::run(c),
     };
     if let Err(e) = result {

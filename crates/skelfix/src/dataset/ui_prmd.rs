@@ -100,7 +100,7 @@ impl UiPrmdConfig {
                 "needs at least one subject",
             ));
         }
-        if !(self.max_rep_error_m > 0.0) {
+        if self.max_rep_error_m.is_nan() || self.max_rep_error_m <= 0.0 {
             return Err(Error::config(
                 "max_rep_error_m",
                 self.max_rep_error_m,
@@ -267,8 +267,8 @@ fn feature_cost(
 ) -> f64 {
     let n = kf.len();
     let mut pairs: Vec<(usize, [f64; 10])> = Vec::with_capacity(n);
-    for i in 0..n {
-        let tv = (a * kt[i] + b) * fmt::VICON_RATE;
+    for (i, &t) in kt.iter().enumerate().take(n) {
+        let tv = (a * t + b) * fmt::VICON_RATE;
         if tv < 0.0 {
             continue;
         }
@@ -561,7 +561,7 @@ fn process_recording(
             Ok((kin, moc)) => {
                 let ape = ape_paper(&kin, &moc);
                 let ratio = v.duration() / k.duration().max(1e-9);
-                if !(ape <= cfg.max_rep_error_m) {
+                if ape.is_nan() || ape > cfg.max_rep_error_m {
                     out.excluded.push(Excluded {
                         rep: id,
                         reason: format!(

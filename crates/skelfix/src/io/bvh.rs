@@ -1,6 +1,7 @@
 //! BVH motion capture (Biovision hierarchy + motion), to world joint positions.
 //!
-//! Forward kinematics: a joint's local transform is its OFFSET plus any position channels,
+//! Forward kinematics: a joint's local translation is its OFFSET, or its position channels
+//! where it has them (they replace the offset),
 //! then its rotation channels composed in the order listed (`Zrotation Xrotation Yrotation`
 //! gives `R = Rz Rx Ry`, angles in degrees); world = parent world * local. An `End Site` is
 //! reachable as `<parent>/End` in joint maps. Coordinates stay in the file's world axes (most
@@ -271,10 +272,13 @@ impl Bvh {
                 for (k, ch) in j.channels.iter().enumerate() {
                     let v = row[j.channel_start + k];
                     match ch {
+                        // A position channel is the joint's whole local translation and
+                        // replaces OFFSET (Bandai-Namco writes them on every joint with the
+                        // offset's value; adding would double every bone).
                         Channel::Pos(a) => match a {
-                            0 => local_t.x = j.offset.x + v,
-                            1 => local_t.y = j.offset.y + v,
-                            _ => local_t.z = j.offset.z + v,
+                            0 => local_t.x = v,
+                            1 => local_t.y = v,
+                            _ => local_t.z = v,
                         },
                         Channel::Rot(a) => local_r = local_r * Mat3::rot_axis(*a, v),
                     }

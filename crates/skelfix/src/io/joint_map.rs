@@ -159,7 +159,8 @@ impl JointMap {
             ),
             // CMU BVH, Daz-friendly naming (hip/abdomen/chest, lShldr/lForeArm). Heights above the
             // hip: abdomen 21 cm, chest 32 cm, neck 54 cm; Kinect's SpineMid is ~28 cm up, so
-            // chest carries SpineMid. The head's end site (`head/End`) is the top of the skull.
+            // chest carries SpineMid. The rig has no head-centre joint (the head's children
+            // are the eyes), so Kinect's Head is left out rather than guessed.
             "cmu-daz" => JointMap::from_pairs(
                 "cmu-daz",
                 &[
@@ -167,7 +168,6 @@ impl JointMap {
                     ("chest", SpineMid),
                     ("neck", SpineShoulder),
                     ("head", Neck),
-                    ("head/End", Head),
                     ("lShldr", ShoulderLeft),
                     ("lForeArm", ElbowLeft),
                     ("lHand", WristLeft),

@@ -79,12 +79,24 @@ pub struct ReadOptions {
 
 /// Tells the format from the file name, then from the first bytes of its content.
 pub fn detect(path: &Path) -> Result<Format> {
+    if path.is_dir() {
+        return Ok(Format::KinectJson);
+    }
     let name = path
         .file_name()
         .and_then(|n| n.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
     let stem = name.trim_end_matches(".gz");
+    if stem.ends_with(".bvh") {
+        return Ok(Format::Bvh);
+    }
+    if stem.ends_with(".skeleton") {
+        return Ok(Format::Ntu);
+    }
+    if stem.ends_with(".tsv") {
+        return Ok(Format::KrajjatTsv);
+    }
     if stem.ends_with(".csv") {
         return Ok(Format::Csv);
     }

@@ -45,7 +45,7 @@ fn decode_utf16(b: &[u8]) -> Option<String> {
         (true, &b[2..])
     } else if b.starts_with(&[0xFE, 0xFF]) {
         (false, &b[2..])
-    } else if b.len() >= 4 && b.len() % 2 == 0 {
+    } else if b.len() >= 4 && b.len().is_multiple_of(2) {
         let probe = &b[..b.len().min(64)];
         let odd_zero = probe.iter().skip(1).step_by(2).all(|&x| x == 0);
         let even_zero = probe.iter().step_by(2).all(|&x| x == 0);

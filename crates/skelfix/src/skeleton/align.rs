@@ -63,7 +63,7 @@ pub fn fit_rigid(
     }
     let w = |i: usize| weights.map_or(1.0, |w| w[i]);
     let wsum: f64 = (0..src.len()).map(w).sum();
-    if !(wsum > 0.0) {
+    if wsum.is_nan() || wsum <= 0.0 {
         return Err(Error::Data("rigid fit: weights sum to zero".into()));
     }
     let mut ca = Vec3::ZERO;

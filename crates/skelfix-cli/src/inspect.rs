@@ -1,0 +1,139 @@
+//! `skelfix inspect FILE [--json]` and `skelfix convert IN -o OUT`.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use skelfix::io::{self, Format, JointMap, ReadOptions};
+use std::path::PathBuf;
+
+/// Options shared by every command that reads a recording.
+#[derive(Args, Clone)]
+pub struct InputArgs {
+    /// Input format (detected from the name and content when absent): csv, jsonl,
+    /// ui-prmd-kinect, ui-prmd-vicon, bvh, kinect-json, krajjat-tsv, ntu.
+    #[arg(long)]
+    pub format: Option<String>,
+    /// Joint map: a built-in id (kinect-v2, kinect-v1, azure-kinect, cmu-3dsmax,
+    /// cmu-motionbuilder, cmu-daz, bandai-namco) or a JSON map file.
+    #[arg(long)]
+    pub joint_map: Option<String>,
+    /// BVH only: metres per file unit (inferred from the skeleton's height by default).
+    #[arg(long)]
+    pub bvh_unit: Option<f64>,
+}
+
+impl InputArgs {
+    pub fn options(&self) -> Result<ReadOptions> {
+        let format = match &self.format {
+            None => None,
+            Some(id) => Some(Format::from_id(id).with_context(|| {
+                format!(
+                    "unknown format {id:?}; known: {}",
+                    Format::ALL.map(|f| f.id()).join(", ")
+                )
+            })?),
+        };
+        let joint_map = match &self.joint_map {
+            None => None,
+            Some(m) => Some(match JointMap::builtin(m) {
+                Some(j) => j,
+                None => JointMap::load(std::path::Path::new(m)).with_context(|| {
+                    format!(
+                        "{m:?} is neither a built-in joint map ({}) nor a readable map file",
+                        JointMap::builtin_ids().join(", ")
+                    )
+                })?,
+            }),
+        };
+        Ok(ReadOptions {
+            format,
+            joint_map,
+            bvh_unit_m: self.bvh_unit,
+        })
+    }
+}
+
+#[derive(Args)]
+pub struct InspectArgs {
+    /// A recording in any supported format (a folder for Kinect SDK JSON frames).
+    pub file: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub input: InputArgs,
+}
+
+pub fn inspect(a: InspectArgs) -> Result<()> {
+    let seq = io::read(&a.file, &a.input.options()?)?;
+    let ins = skelfix::metrics::inspect(&seq);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&ins)?);
+        return Ok(());
+    }
+    let opt = |v: Option<f64>, unit: &str, scale: f64, digits: usize| {
+        v.map_or("n/a".to_string(), |x| {
+            format!("{:.*} {unit}", digits, x * scale)
+        })
+    };
+    println!("file            {}", a.file.display());
+    println!("format          {}", ins.format);
+    println!(
+        "joint set       {} ({} Kinect v2 joints)",
+        ins.joint_set,
+        ins.joints.len()
+    );
+    println!("frames          {}", ins.frames);
+    println!("rate            {}", opt(ins.rate_hz, "Hz", 1.0, 2));
+    println!("duration        {:.3} s", ins.duration_s);
+    println!(
+        "max frame gap   {}",
+        opt(ins.max_frame_gap_s, "ms", 1000.0, 1)
+    );
+    let s = ins.tracking_states;
+    println!(
+        "tracking        {} tracked, {} inferred, {} not tracked (joint-frames)",
+        s.tracked, s.inferred, s.not_tracked
+    );
+    println!(
+        "bone length CV  {} (mean over {} bones)",
+        opt(ins.bone_length_cv_mean, "%", 100.0, 2),
+        ins.bones.len()
+    );
+    println!(
+        "median jerk     {} = {}",
+        opt(ins.median_jerk_m_per_s3, "m/s^3", 1.0, 2),
+        opt(ins.median_jerk_m_per_frame3, "m/frame^3", 1.0, 6)
+    );
+    println!(
+        "\n{:<28} {:>7} {:>10} {:>8}",
+        "bone", "frames", "mean (m)", "CV (%)"
+    );
+    for b in &ins.bones {
+        println!(
+            "{:<28} {:>7} {:>10.4} {:>8.2}",
+            b.bone,
+            b.frames,
+            b.mean_m,
+            b.cv * 100.0
+        );
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct ConvertArgs {
+    /// A recording in any supported format.
+    pub input: PathBuf,
+    /// Output file: .csv (canonical CSV) or .jsonl (JSON Lines).
+    #[arg(short, long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub opts: InputArgs,
+}
+
+pub fn convert(a: ConvertArgs) -> Result<()> {
+    let seq = io::read(&a.input, &a.opts.options()?)?;
+    io::write(&a.out, &seq)?;
+    println!("wrote {} frames to {}", seq.len(), a.out.display());
+    Ok(())
+}
