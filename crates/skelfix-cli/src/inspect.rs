@@ -127,12 +127,22 @@ pub struct ConvertArgs {
     /// Output file: .csv (canonical CSV) or .jsonl (JSON Lines).
     #[arg(short, long)]
     pub out: PathBuf,
+    /// Resample to this rate (Hz) first: anti-aliased when downsampling, gaps up to 0.25 s bridged.
+    #[arg(long)]
+    pub rate: Option<f64>,
     #[command(flatten)]
     pub opts: InputArgs,
 }
 
 pub fn convert(a: ConvertArgs) -> Result<()> {
-    let seq = io::read(&a.input, &a.opts.options()?)?;
+    let mut seq = io::read(&a.input, &a.opts.options()?)?;
+    if let Some(rate) = a.rate {
+        let opts = skelfix::skeleton::ResampleOptions {
+            rate,
+            ..Default::default()
+        };
+        seq = skelfix::skeleton::resample(&seq, &opts)?;
+    }
     io::write(&a.out, &seq)?;
     println!("wrote {} frames to {}", seq.len(), a.out.display());
     Ok(())

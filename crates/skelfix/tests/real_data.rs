@@ -12,7 +12,11 @@ fn data(rel: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        eprintln!(
+        // Straight to the stderr handle: libtest captures only the print macros, and the
+        // notice must show even when the test passes.
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
             "skipping: {} not found (real data lives in ../shared/data)",
             p.display()
         );
