@@ -10,6 +10,7 @@ pub mod error;
 pub mod io;
 pub mod math;
 pub mod metrics;
+pub mod refine;
 pub mod rng;
 pub mod skeleton;
 

@@ -1,0 +1,3 @@
+//! Refiners: every method is a causal per-frame filter behind [`Refiner`].
+
+pub mod drnn;
