@@ -3,6 +3,7 @@
 mod dataset;
 mod inspect;
 mod progress;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -26,6 +27,8 @@ enum Command {
     /// Build a paired Kinect/mocap dataset from a public source.
     #[command(subcommand)]
     Dataset(dataset::DatasetCommand),
+    /// Train the pDRNN and vDRNN on a paired dataset.
+    Train(train::TrainArgs),
 }
 
 fn main() {
@@ -34,6 +37,7 @@ fn main() {
         Command::Inspect(a) => inspect::inspect(a),
         Command::Convert(a) => inspect::convert(a),
         Command::Dataset(c) => dataset::run(c),
+        Command::Train(a) => train::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

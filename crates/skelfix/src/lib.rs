@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod refine;
 pub mod rng;
 pub mod skeleton;
+pub mod training;
 
 pub use error::{Error, Result};
 pub use math::Vec3;

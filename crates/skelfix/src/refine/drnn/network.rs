@@ -422,12 +422,10 @@ impl Layout {
                 resize(&mut s.dz, b * h);
                 let a = &s.acts[l][step * b * h..(step + 1) * b * h];
                 let recurrent = ly.w.is_some();
-                for k in 0..b * h {
-                    let mut d = s.da[l][k];
-                    if recurrent {
-                        d += s.carry[l][k];
-                    }
-                    s.dz[k] = if a[k] > 0.0 { d } else { 0.0 };
+                // dZ = (dA from above + recurrent carry) * relu'(z); relu'(z) = [a > 0].
+                for (k, (dz, &ak)) in s.dz.iter_mut().zip(a).enumerate() {
+                    let d = s.da[l][k] + if recurrent { s.carry[l][k] } else { 0.0 };
+                    *dz = if ak > 0.0 { d } else { 0.0 };
                 }
                 let input: &[f32] = if l == 0 {
                     &x[step * b * ly.input..(step + 1) * b * ly.input]

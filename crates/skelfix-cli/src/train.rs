@@ -1,0 +1,158 @@
+//! `skelfix train --dataset DIR --model OUT [--preset paper|fast] [--only pdrnn|vdrnn|vdrnnplus]`
+
+use crate::progress::Progress;
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use skelfix::dataset::{self, Split};
+use skelfix::refine::drnn::{Model, PdrnnRefiner};
+use skelfix::refine::PassThrough;
+use skelfix::training::drnn::{self, OptimizerConfig, TrainConfig, Which};
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Only {
+    Pdrnn,
+    Vdrnn,
+    Vdrnnplus,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum OptimizerChoice {
+    Lbfgs,
+    Adam,
+}
+
+#[derive(Args)]
+pub struct TrainArgs {
+    /// Paired dataset directory (from `skelfix dataset`).
+    #[arg(long)]
+    pub dataset: PathBuf,
+    /// Output model directory.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// paper (full-batch L-BFGS, the paper's method) or fast (minibatch Adam, minutes).
+    #[arg(long, default_value = "paper")]
+    pub preset: String,
+    /// Train only one network (vdrnn reuses the pDRNN already in --model).
+    #[arg(long, value_enum)]
+    pub only: Option<Only>,
+    /// Override the preset's optimiser.
+    #[arg(long, value_enum)]
+    pub optimizer: Option<OptimizerChoice>,
+    /// Override the maximum L-BFGS iterations (or Adam epochs) of every network.
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Stop each network after this many seconds.
+    #[arg(long)]
+    pub max_seconds: Option<f64>,
+    /// Gradient threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Seed of the initialisation (and minibatch order).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// pDRNN pose encoding: correction (default), motion, or absolute (the paper's; see the README).
+    #[arg(long)]
+    pub root: Option<String>,
+}
+
+pub fn run(a: TrainArgs) -> Result<()> {
+    let ds = dataset::load(&a.dataset)
+        .with_context(|| format!("loading the dataset {}", a.dataset.display()))?;
+    let mut cfg = TrainConfig::preset(&a.preset)?;
+    cfg.threads = a.threads;
+    for (k, net) in [&mut cfg.pdrnn, &mut cfg.vdrnn].into_iter().enumerate() {
+        if let Some(o) = a.optimizer {
+            net.optimizer = match o {
+                OptimizerChoice::Lbfgs => OptimizerConfig::Lbfgs(Default::default()),
+                OptimizerChoice::Adam => OptimizerConfig::Adam(Default::default()),
+            };
+        }
+        if let Some(n) = a.iterations {
+            match &mut net.optimizer {
+                OptimizerConfig::Lbfgs(l) => l.max_iterations = n,
+                OptimizerConfig::Adam(ad) => ad.epochs = n,
+            }
+        }
+        net.max_seconds = a.max_seconds;
+        if let Some(s) = a.seed {
+            net.seed = s + k as u64;
+        }
+    }
+    if let Some(r) = &a.root {
+        cfg.pdrnn.root_encoding = match r.as_str() {
+            "motion" => skelfix::refine::drnn::RootEncoding::Motion,
+            "absolute" => skelfix::refine::drnn::RootEncoding::Absolute,
+            "correction" => skelfix::refine::drnn::RootEncoding::Correction,
+            other => bail!("--root {other:?}: expected correction, motion or absolute"),
+        };
+    }
+    let which = match a.only {
+        None => Which::All,
+        Some(Only::Pdrnn) => Which::Pdrnn,
+        Some(Only::Vdrnn) => Which::Vdrnn,
+        Some(Only::Vdrnnplus) => bail!("vDRNN+ trains on the Kalman fusion's output, which the fusion methods provide; it is not available yet"),
+    };
+    let existing =
+        match which {
+            Which::Vdrnn => Some(Model::load(&a.model).with_context(|| {
+                format!("--only vdrnn needs the pDRNN in {}", a.model.display())
+            })?),
+            _ => None,
+        };
+    println!(
+        "training on {} ({} train / {} valid / {} test frames), preset {}",
+        a.dataset.display(),
+        ds.frames_in(Split::Train),
+        ds.frames_in(Split::Valid),
+        ds.frames_in(Split::Test),
+        cfg.preset
+    );
+    let mut bars: Vec<(String, Progress)> = Vec::new();
+    let started = std::time::Instant::now();
+    let model = drnn::train(&ds, &cfg, which, existing, &mut |p| {
+        if bars.last().map(|b| b.0.as_str()) != Some(p.network) {
+            bars.push((p.network.to_string(), Progress::new(p.network)));
+        }
+        let msg = format!(
+            "loss {:.5} valid {} best {}",
+            p.train_loss,
+            p.valid_loss.map_or("-".into(), |v| format!("{v:.5}")),
+            p.best_valid_loss.map_or("-".into(), |v| format!("{v:.5}"))
+        );
+        if let Some((_, b)) = bars.last() {
+            b.update(p.iteration, p.max_iterations, &msg);
+        }
+    })?;
+    model.save(&a.model)?;
+    println!(
+        "trained in {:.0} s; wrote {}",
+        started.elapsed().as_secs_f64(),
+        a.model.display()
+    );
+    // Test-split APE of the raw Kinect and the pDRNN: the headline check of the networks.
+    let raw = drnn::refined_ape(&mut PassThrough, ds.split(Split::Test))?;
+    if let Ok(p) = model.network("pdrnn") {
+        let ape = drnn::refined_ape(&mut PdrnnRefiner::new(p)?, ds.split(Split::Test))?;
+        println!(
+            "test APE: kinect {:.1} mm, pdrnn {:.1} mm ({:+.1}%)",
+            raw * 1000.0,
+            ape * 1000.0,
+            100.0 * (ape - raw) / raw
+        );
+    }
+    for (name, net) in &model.networks {
+        let last = net.curve.last();
+        println!(
+            "{name}: {} iterations, stop {}, final train loss {:.5}, best valid loss {}",
+            last.map_or(0, |c| c.iteration),
+            net.stop,
+            last.map_or(f64::NAN, |c| c.train_loss),
+            net.curve
+                .iter()
+                .filter_map(|c| c.valid_loss)
+                .fold(f64::INFINITY, f64::min)
+        );
+    }
+    Ok(())
+}

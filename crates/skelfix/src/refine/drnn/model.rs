@@ -1,0 +1,260 @@
+//! A trained network and its files.
+//!
+//! A model directory holds `model.json` (format version, the dataset fingerprint, and per
+//! network: shape, window, normalisation, training curve, stop reason, training settings, and
+//! the FNV-1a 64 checksum of its weights) and `weights.safetensors` (the safetensors layout: a
+//! u64 little-endian header length, a JSON header naming each tensor's dtype, shape and byte
+//! range, then the raw little-endian data; one F32 tensor per network holding its flat
+//! parameter vector in [`super::Layout`] order).
+
+use super::encoding::RootEncoding;
+use super::network::{Layout, NetworkConfig};
+use crate::dataset::store::fnv1a64;
+use crate::training::windows::Normalizer;
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Version of `model.json`; loading another is an error that says so.
+pub const MODEL_FORMAT_VERSION: u32 = 1;
+pub const MODEL_FILE: &str = "model.json";
+pub const WEIGHTS_FILE: &str = "weights.safetensors";
+
+/// One point of a training curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    pub iteration: usize,
+    pub evaluations: usize,
+    pub seconds: f64,
+    /// Mean weighted squared error on the training windows (normalised units).
+    pub train_loss: f64,
+    pub valid_loss: Option<f64>,
+}
+
+/// A trained network: shape, parameters and the normalisation it was trained with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainedNet {
+    pub config: NetworkConfig,
+    /// How the pDRNN encodes the root (unused by velocity networks).
+    pub root_encoding: RootEncoding,
+    pub window: usize,
+    pub params: Vec<f32>,
+    pub input_norm: Normalizer,
+    pub output_norm: Normalizer,
+    pub curve: Vec<CurvePoint>,
+    pub stop: String,
+    pub settings: serde_json::Value,
+}
+
+/// `model.json` entry of one network (everything but the weights).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NetEntry {
+    pub config: NetworkConfig,
+    pub root_encoding: RootEncoding,
+    pub window: usize,
+    pub n_params: usize,
+    pub input_norm: Normalizer,
+    pub output_norm: Normalizer,
+    pub curve: Vec<CurvePoint>,
+    pub stop: String,
+    pub settings: serde_json::Value,
+    pub weights_fnv1a64: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelFile {
+    pub format_version: u32,
+    pub skelfix_version: String,
+    pub dataset_fingerprint: String,
+    pub preset: String,
+    pub networks: BTreeMap<String, NetEntry>,
+}
+
+/// A loaded model directory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    pub dataset_fingerprint: String,
+    pub preset: String,
+    pub networks: BTreeMap<String, TrainedNet>,
+}
+
+impl TrainedNet {
+    pub fn layout(&self) -> Result<Layout> {
+        let l = self.config.layout()?;
+        if l.n_params != self.params.len() {
+            return Err(Error::Data(format!(
+                "network has {} parameters, its shape needs {}",
+                self.params.len(),
+                l.n_params
+            )));
+        }
+        Ok(l)
+    }
+}
+
+fn f32_bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+impl Model {
+    /// Writes `dir/model.json` and `dir/weights.safetensors`.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let mut header = serde_json::Map::new();
+        let mut data = Vec::new();
+        let mut entries = BTreeMap::new();
+        for (name, net) in &self.networks {
+            let bytes = f32_bytes(&net.params);
+            let begin = data.len();
+            data.extend_from_slice(&bytes);
+            header.insert(
+                name.clone(),
+                serde_json::json!({"dtype": "F32", "shape": [net.params.len()], "data_offsets": [begin, data.len()]}),
+            );
+            entries.insert(
+                name.clone(),
+                NetEntry {
+                    config: net.config.clone(),
+                    root_encoding: net.root_encoding,
+                    window: net.window,
+                    n_params: net.params.len(),
+                    input_norm: net.input_norm.clone(),
+                    output_norm: net.output_norm.clone(),
+                    curve: net.curve.clone(),
+                    stop: net.stop.clone(),
+                    settings: net.settings.clone(),
+                    weights_fnv1a64: format!("{:016x}", fnv1a64(&bytes)),
+                },
+            );
+        }
+        let h = serde_json::to_vec(&serde_json::Value::Object(header))
+            .map_err(|e| Error::Data(e.to_string()))?;
+        let mut file = Vec::with_capacity(8 + h.len() + data.len());
+        file.extend_from_slice(&(h.len() as u64).to_le_bytes());
+        file.extend_from_slice(&h);
+        file.extend_from_slice(&data);
+        let wp = dir.join(WEIGHTS_FILE);
+        std::fs::write(&wp, file).map_err(|e| Error::io(&wp, e))?;
+        let mf = ModelFile {
+            format_version: MODEL_FORMAT_VERSION,
+            skelfix_version: env!("CARGO_PKG_VERSION").to_string(),
+            dataset_fingerprint: self.dataset_fingerprint.clone(),
+            preset: self.preset.clone(),
+            networks: entries,
+        };
+        let mp = dir.join(MODEL_FILE);
+        let text = serde_json::to_string_pretty(&mf).map_err(|e| Error::Data(e.to_string()))?;
+        std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))
+    }
+
+    /// Loads a model directory; a different format version, or truncated or corrupt weights,
+    /// is an error naming the file and what is wrong.
+    pub fn load(dir: &Path) -> Result<Model> {
+        let mp = dir.join(MODEL_FILE);
+        let text = crate::io::read_text(&mp)?;
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| Error::parse(&mp, e.line(), e.to_string()))?;
+        let version = v.get("format_version").and_then(|x| x.as_u64());
+        if version != Some(MODEL_FORMAT_VERSION as u64) {
+            return Err(Error::format(
+                &mp,
+                format!("model format version {version:?}, this build reads {MODEL_FORMAT_VERSION}: retrain with `skelfix train`"),
+            ));
+        }
+        let mf: ModelFile =
+            serde_json::from_value(v).map_err(|e| Error::format(&mp, e.to_string()))?;
+        let wp = dir.join(WEIGHTS_FILE);
+        let bytes = std::fs::read(&wp).map_err(|e| Error::io(&wp, e))?;
+        if bytes.len() < 8 {
+            return Err(Error::format(&wp, "truncated: no safetensors header"));
+        }
+        let hlen = u64::from_le_bytes(bytes[..8].try_into().unwrap_or_default()) as usize;
+        let hend = 8usize
+            .checked_add(hlen)
+            .filter(|e| *e <= bytes.len())
+            .ok_or_else(|| {
+                Error::format(
+                    &wp,
+                    format!(
+                        "truncated: header of {hlen} bytes, file has {}",
+                        bytes.len()
+                    ),
+                )
+            })?;
+        let header: serde_json::Value = serde_json::from_slice(&bytes[8..hend])
+            .map_err(|e| Error::format(&wp, format!("corrupt header: {e}")))?;
+        let data = &bytes[hend..];
+        let mut networks = BTreeMap::new();
+        for (name, e) in mf.networks {
+            let t = header
+                .get(&name)
+                .ok_or_else(|| Error::format(&wp, format!("no tensor {name:?}")))?;
+            if t.get("dtype").and_then(|d| d.as_str()) != Some("F32") {
+                return Err(Error::format(&wp, format!("tensor {name:?} is not F32")));
+            }
+            let off: Vec<usize> = t
+                .get("data_offsets")
+                .and_then(|o| o.as_array())
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_u64().map(|x| x as usize))
+                        .collect()
+                })
+                .unwrap_or_default();
+            let (b, end) = match off[..] {
+                [b, end] if b <= end && end <= data.len() => (b, end),
+                _ => return Err(Error::format(&wp, format!("tensor {name:?}: byte range {off:?} outside the file's {} data bytes (truncated?)", data.len()))),
+            };
+            let raw = &data[b..end];
+            if format!("{:016x}", fnv1a64(raw)) != e.weights_fnv1a64 {
+                return Err(Error::format(
+                    &wp,
+                    format!("tensor {name:?}: checksum mismatch, the weights are corrupt"),
+                ));
+            }
+            if raw.len() != 4 * e.n_params {
+                return Err(Error::format(
+                    &wp,
+                    format!(
+                        "tensor {name:?}: {} bytes for {} parameters",
+                        raw.len(),
+                        e.n_params
+                    ),
+                ));
+            }
+            let params: Vec<f32> = raw
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect();
+            let net = TrainedNet {
+                config: e.config,
+                root_encoding: e.root_encoding,
+                window: e.window,
+                params,
+                input_norm: e.input_norm,
+                output_norm: e.output_norm,
+                curve: e.curve,
+                stop: e.stop,
+                settings: e.settings,
+            };
+            net.layout()
+                .map_err(|err| Error::format(&mp, format!("network {name:?}: {err}")))?;
+            networks.insert(name, net);
+        }
+        Ok(Model {
+            dataset_fingerprint: mf.dataset_fingerprint,
+            preset: mf.preset,
+            networks,
+        })
+    }
+
+    pub fn network(&self, name: &str) -> Result<&TrainedNet> {
+        self.networks.get(name).ok_or_else(|| {
+            Error::Data(format!(
+                "the model has no {name:?} network (it has {:?}); train it with `skelfix train --only {name}`",
+                self.networks.keys().collect::<Vec<_>>()
+            ))
+        })
+    }
+}

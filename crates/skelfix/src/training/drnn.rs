@@ -1,0 +1,437 @@
+//! Training pDRNN and vDRNN on a paired dataset (Sec. 3.2), and the presets.
+//!
+//! - pDRNN: Kinect poses in relative coordinates (through the same [`JointHold`] the refiner
+//!   uses) -> mocap poses in relative coordinates; windows of 7.
+//! - vDRNN: velocities of the pDRNN output, `v_t = z~_t - z~_{t-1}` (absolute, `v_0 = 0`), with
+//!   the pDRNN run causally over each repetition exactly as at run time -> mocap velocities;
+//!   windows of 20.
+//! - vDRNN+: velocities of the Kalman output; its input series is built by the fusion module,
+//!   which then calls [`train_net`] the same way (the hook is `train_net` itself).
+//!
+//! Loss: the sum of squared errors in metres over every step of every window, divided by the
+//! number of terms (a constant: same minimiser). Hidden state zero at each window start,
+//! normalisation fitted on training frames, seeded initialisation; early stopping keeps the
+//! parameters with the best validation loss.
+
+use super::adam::{Adam, AdamConfig};
+use super::lbfgs::{self, LbfgsConfig};
+use super::objective::Objective;
+use super::windows::{Normalizer, SeriesPair, WindowSet};
+use crate::dataset::{PairedDataset, PairedRep, Split};
+use crate::refine::drnn::{
+    CurvePoint, Encoder, JointHold, Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet,
+};
+use crate::refine::Refiner;
+use crate::rng::Rng;
+use crate::skeleton::relative::to_absolute_vector;
+use crate::skeleton::{PAPER_JOINTS, POSE_DIM};
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum OptimizerConfig {
+    /// Full-batch L-BFGS (the paper's).
+    Lbfgs(LbfgsConfig),
+    /// Minibatch Adam (a documented addition for speed).
+    Adam(AdamConfig),
+}
+
+/// How to train one network.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NetTrainConfig {
+    pub network: NetworkConfig,
+    /// pDRNN root encoding (see `refine::drnn::encoding`); ignored by velocity networks.
+    #[serde(default)]
+    pub root_encoding: RootEncoding,
+    /// Window length in frames (7 for pDRNN, 20 for vDRNN).
+    pub window: usize,
+    pub optimizer: OptimizerConfig,
+    pub seed: u64,
+    /// Validate every this many L-BFGS iterations (Adam: epochs).
+    pub validate_every: usize,
+    /// Stop after this many validations without improvement.
+    pub patience: usize,
+    /// Stop after this long (seconds), whatever the optimiser says.
+    pub max_seconds: Option<f64>,
+}
+
+/// How to train a model (both networks).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    pub preset: String,
+    pub pdrnn: NetTrainConfig,
+    pub vdrnn: NetTrainConfig,
+    /// Worker threads for the gradient (0 = all cores).
+    pub threads: usize,
+    /// Windows per batch inside a thread.
+    pub chunk: usize,
+}
+
+impl TrainConfig {
+    /// `paper`: 3 x 256 ReLU, recurrence at the middle layer, full-batch L-BFGS (the paper's
+    /// method), early stopping on validation. `fast`: the same networks trained with minibatch
+    /// Adam for a few epochs (minutes, not the paper's method).
+    pub fn preset(name: &str) -> Result<TrainConfig> {
+        let net = NetworkConfig::default();
+        let lbfgs = |iters| {
+            OptimizerConfig::Lbfgs(LbfgsConfig {
+                max_iterations: iters,
+                ..Default::default()
+            })
+        };
+        let adam = |epochs, batch| {
+            OptimizerConfig::Adam(AdamConfig {
+                epochs,
+                batch_size: batch,
+                learning_rate: 1e-3,
+                ..Default::default()
+            })
+        };
+        let (p_opt, v_opt, validate_every, patience) = match name {
+            "paper" => (lbfgs(400), lbfgs(150), 5, 8),
+            "fast" => (adam(6, 128), adam(3, 128), 1, 3),
+            other => return Err(Error::config("preset", other, "known presets: paper, fast")),
+        };
+        let mk = |window, optimizer, seed| NetTrainConfig {
+            network: net.clone(),
+            root_encoding: RootEncoding::Correction,
+            window,
+            optimizer,
+            seed,
+            validate_every,
+            patience,
+            max_seconds: None,
+        };
+        Ok(TrainConfig {
+            preset: name.to_string(),
+            pdrnn: mk(7, p_opt, 1),
+            vdrnn: mk(20, v_opt, 2),
+            threads: 0,
+            chunk: 1024,
+        })
+    }
+}
+
+/// What the progress callback sees.
+pub struct TrainProgress<'a> {
+    pub network: &'a str,
+    pub iteration: usize,
+    pub max_iterations: usize,
+    pub train_loss: f64,
+    pub valid_loss: Option<f64>,
+    pub best_valid_loss: Option<f64>,
+    pub seconds: f64,
+}
+
+fn threads(n: usize) -> usize {
+    if n == 0 {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    } else {
+        n
+    }
+}
+
+/// pDRNN series: relative Kinect poses -> relative mocap poses (None where a mocap joint is
+/// missing).
+pub fn pdrnn_series<'a>(
+    reps: impl Iterator<Item = &'a PairedRep>,
+    root: RootEncoding,
+) -> Vec<SeriesPair> {
+    reps.map(|r| {
+        let mut hold = JointHold::default();
+        let mut enc = Encoder::new(root);
+        let mut rel = [0.0; POSE_DIM];
+        let mut inputs = Vec::with_capacity(r.kinect.len());
+        let mut targets = Vec::with_capacity(r.kinect.len());
+        for (f, m) in r.kinect.frames.iter().zip(&r.mocap.frames) {
+            let held = hold.apply(f);
+            enc.input(held, &mut rel);
+            inputs.push(rel.to_vec());
+            targets.push(PAPER_JOINTS.iter().all(|j| m.get(*j).is_some()).then(|| {
+                enc.target(held, m, &mut rel);
+                rel.to_vec()
+            }));
+        }
+        SeriesPair { inputs, targets }
+    })
+    .collect()
+}
+
+/// vDRNN series: velocities of the causal pDRNN output -> mocap velocities.
+pub fn vdrnn_series<'a>(
+    reps: impl Iterator<Item = &'a PairedRep>,
+    pdrnn: &TrainedNet,
+) -> Result<Vec<SeriesPair>> {
+    let mut refiner = PdrnnRefiner::new(pdrnn)?;
+    let mut out = Vec::new();
+    for r in reps {
+        let refined = crate::refine::run(&mut refiner, &r.kinect)?;
+        let abs: Vec<[f64; POSE_DIM]> = refined
+            .frames
+            .iter()
+            .map(|f| {
+                let mut v = [0.0; POSE_DIM];
+                to_absolute_vector(f, &mut v);
+                v
+            })
+            .collect();
+        let inputs = (0..abs.len())
+            .map(|t| {
+                if t == 0 {
+                    vec![0.0; POSE_DIM]
+                } else {
+                    (0..POSE_DIM).map(|k| abs[t][k] - abs[t - 1][k]).collect()
+                }
+            })
+            .collect();
+        let ok = |t: usize| {
+            PAPER_JOINTS
+                .iter()
+                .all(|j| r.mocap.frames[t].get(*j).is_some())
+        };
+        let targets = (0..abs.len())
+            .map(|t| {
+                (t > 0 && ok(t) && ok(t - 1)).then(|| {
+                    let (mut a, mut b) = ([0.0; POSE_DIM], [0.0; POSE_DIM]);
+                    to_absolute_vector(&r.mocap.frames[t], &mut a);
+                    to_absolute_vector(&r.mocap.frames[t - 1], &mut b);
+                    (0..POSE_DIM).map(|k| a[k] - b[k]).collect()
+                })
+            })
+            .collect();
+        out.push(SeriesPair { inputs, targets });
+    }
+    Ok(out)
+}
+
+/// Trains one network on series (original units).
+pub fn train_net(
+    name: &str,
+    train: &[SeriesPair],
+    valid: &[SeriesPair],
+    cfg: &NetTrainConfig,
+    n_threads: usize,
+    chunk: usize,
+    progress: &mut dyn FnMut(&TrainProgress),
+) -> Result<TrainedNet> {
+    let layout = cfg.network.layout()?;
+    let in_dim = cfg.network.input_dim;
+    let out_dim = cfg.network.output_dim;
+    let in_norm = Normalizer::fit(
+        train
+            .iter()
+            .flat_map(|s| s.inputs.iter().map(|v| v.as_slice())),
+        in_dim,
+    );
+    let out_norm = Normalizer::fit(
+        train
+            .iter()
+            .flat_map(|s| s.targets.iter().flatten().map(|v| v.as_slice())),
+        out_dim,
+    );
+    let tset = WindowSet::build(train, cfg.window, &in_norm, &out_norm);
+    let vset = WindowSet::build(valid, cfg.window, &in_norm, &out_norm);
+    if tset.n_windows() == 0 {
+        return Err(Error::Data(format!(
+            "{name}: no training windows of {} frames with complete targets",
+            cfg.window
+        )));
+    }
+    let weights = out_norm.sse_weights();
+    let n_threads = threads(n_threads);
+    let obj = Objective {
+        layout: &layout,
+        set: &tset,
+        weights: &weights,
+        threads: n_threads,
+        chunk,
+    };
+    let vobj = Objective {
+        layout: &layout,
+        set: &vset,
+        weights: &weights,
+        threads: n_threads,
+        chunk,
+    };
+    let has_valid = vset.n_windows() > 0;
+    let mut p = layout.init(cfg.seed);
+    let start = Instant::now();
+    let mut curve: Vec<CurvePoint> = Vec::new();
+    let mut best: (f64, Vec<f32>) = (f64::INFINITY, p.clone());
+    let mut bad = 0usize;
+    let stop;
+    // Records a point; validates when due; says whether to go on.
+    let mut record =
+        |iteration: usize, evaluations: usize, train_loss: f64, x: &[f32], max_it: usize| -> bool {
+            let due = iteration.is_multiple_of(cfg.validate_every.max(1)) || iteration == max_it;
+            let valid_loss = (has_valid && due).then(|| vobj.value(x));
+            let seconds = start.elapsed().as_secs_f64();
+            let mut go_on = true;
+            if let Some(v) = valid_loss {
+                if v < best.0 {
+                    best = (v, x.to_vec());
+                    bad = 0;
+                } else {
+                    bad += 1;
+                    go_on = bad < cfg.patience.max(1);
+                }
+            }
+            curve.push(CurvePoint {
+                iteration,
+                evaluations,
+                seconds,
+                train_loss,
+                valid_loss,
+            });
+            progress(&TrainProgress {
+                network: name,
+                iteration,
+                max_iterations: max_it,
+                train_loss,
+                valid_loss,
+                best_valid_loss: best.0.is_finite().then_some(best.0),
+                seconds,
+            });
+            go_on && cfg.max_seconds.is_none_or(|m| seconds < m)
+        };
+    match &cfg.optimizer {
+        OptimizerConfig::Lbfgs(l) => {
+            let mut f = |x: &[f32], g: &mut [f32]| obj.value_and_grad(x, g, None);
+            let max_it = l.max_iterations;
+            let (s, _) = lbfgs::minimize(&mut f, &mut p, l, &mut |it| {
+                record(it.iteration, it.evaluations, it.value, it.x, max_it)
+            });
+            stop = format!("{s:?}");
+        }
+        OptimizerConfig::Adam(a) => {
+            let mut rng = Rng::new(cfg.seed ^ 0xADA);
+            let mut adam = Adam::new(layout.n_params);
+            let mut g = vec![0.0f32; layout.n_params];
+            let mut ids: Vec<usize> = (0..tset.n_windows()).collect();
+            let mut reason = "MaxEpochs".to_string();
+            let mut evals = 0;
+            for epoch in 1..=a.epochs {
+                rng.shuffle(&mut ids);
+                let mut sum = 0.0;
+                let mut batches = 0;
+                // Cosine decay of the step size over the run.
+                for batch in ids.chunks(a.batch_size.max(1)) {
+                    let frac = ((epoch - 1) as f64
+                        + batches as f64 * a.batch_size as f64 / ids.len() as f64)
+                        / a.epochs as f64;
+                    let lr = a.learning_rate * 0.5 * (1.0 + (std::f64::consts::PI * frac).cos());
+                    sum += obj.value_and_grad(&p, &mut g, Some(batch));
+                    adam.step(&mut p, &g, a, lr.max(a.learning_rate * 0.02));
+                    batches += 1;
+                    evals += 1;
+                }
+                if !record(epoch, evals, sum / batches.max(1) as f64, &p, a.epochs) {
+                    reason = "EarlyStopping".into();
+                    break;
+                }
+            }
+            stop = reason;
+        }
+    }
+    let params = if has_valid && best.0.is_finite() {
+        best.1
+    } else {
+        p
+    };
+    Ok(TrainedNet {
+        config: cfg.network.clone(),
+        root_encoding: cfg.root_encoding,
+        window: cfg.window,
+        params,
+        input_norm: in_norm,
+        output_norm: out_norm,
+        curve,
+        stop,
+        settings: serde_json::to_value(cfg).unwrap_or_default(),
+    })
+}
+
+/// Which networks `train` fits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Which {
+    All,
+    Pdrnn,
+    Vdrnn,
+}
+
+/// Trains the model's networks on the dataset's train split, validating on its valid split.
+/// `existing` supplies a trained pDRNN when only the vDRNN is (re)trained.
+pub fn train(
+    ds: &PairedDataset,
+    cfg: &TrainConfig,
+    which: Which,
+    existing: Option<Model>,
+    progress: &mut dyn FnMut(&TrainProgress),
+) -> Result<Model> {
+    let mut model = existing.unwrap_or(Model {
+        dataset_fingerprint: ds.fingerprint.clone(),
+        preset: cfg.preset.clone(),
+        networks: Default::default(),
+    });
+    if model.dataset_fingerprint != ds.fingerprint {
+        return Err(Error::Data(format!(
+            "the existing model was trained on dataset {}, this one is {}: train all networks afresh",
+            model.dataset_fingerprint, ds.fingerprint
+        )));
+    }
+    if matches!(which, Which::All | Which::Pdrnn) {
+        let tr = pdrnn_series(ds.split(Split::Train), cfg.pdrnn.root_encoding);
+        let va = pdrnn_series(ds.split(Split::Valid), cfg.pdrnn.root_encoding);
+        let net = train_net(
+            "pdrnn",
+            &tr,
+            &va,
+            &cfg.pdrnn,
+            cfg.threads,
+            cfg.chunk,
+            progress,
+        )?;
+        model.networks.insert("pdrnn".into(), net);
+    }
+    if matches!(which, Which::All | Which::Vdrnn) {
+        let p = model.network("pdrnn")?.clone();
+        let tr = vdrnn_series(ds.split(Split::Train), &p)?;
+        let va = vdrnn_series(ds.split(Split::Valid), &p)?;
+        let net = train_net(
+            "vdrnn",
+            &tr,
+            &va,
+            &cfg.vdrnn,
+            cfg.threads,
+            cfg.chunk,
+            progress,
+        )?;
+        model.networks.insert("vdrnn".into(), net);
+    }
+    Ok(model)
+}
+
+/// Mean Euclidean error (m) of a refiner's output against mocap over the 16 joints.
+pub fn refined_ape<'a>(
+    refiner: &mut dyn Refiner,
+    reps: impl Iterator<Item = &'a PairedRep>,
+) -> Result<f64> {
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for r in reps {
+        let out = crate::refine::run(refiner, &r.kinect)?;
+        for (a, b) in out.frames.iter().zip(&r.mocap.frames) {
+            for j in PAPER_JOINTS {
+                if let (Some(p), Some(q)) = (a.get(j), b.get(j)) {
+                    sum += (p - q).norm();
+                    n += 1;
+                }
+            }
+        }
+    }
+    Ok(if n == 0 { f64::NAN } else { sum / n as f64 })
+}

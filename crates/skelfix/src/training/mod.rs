@@ -1,0 +1,8 @@
+//! Training: optimisers (full-batch L-BFGS, minibatch Adam), window datasets with
+//! normalisation, and the DRNN training pipelines.
+
+pub mod adam;
+pub mod drnn;
+pub mod lbfgs;
+pub mod objective;
+pub mod windows;

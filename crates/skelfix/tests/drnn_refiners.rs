@@ -1,0 +1,173 @@
+//! The network refiners as refiners: causal, identical offline and streaming, and their model
+//! files round-trip and fail clearly. Small random networks; no data needed.
+
+use skelfix::refine::drnn::{
+    Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet, VdrnnRefiner,
+};
+use skelfix::refine::{run, Refiner};
+use skelfix::rng::Rng;
+use skelfix::skeleton::{Frame, JointMask, Sequence, SourceInfo, TrackingState, PAPER_JOINTS};
+use skelfix::training::windows::Normalizer;
+use skelfix::Vec3;
+use std::collections::BTreeMap;
+
+fn net(window: usize, seed: u64, root: RootEncoding) -> TrainedNet {
+    let config = NetworkConfig {
+        hidden: vec![16, 16, 16],
+        ..Default::default()
+    };
+    let layout = config.layout().unwrap();
+    TrainedNet {
+        params: layout.init(seed),
+        config,
+        root_encoding: root,
+        window,
+        input_norm: Normalizer {
+            mean: vec![0.0; 48],
+            std: vec![0.2; 48],
+        },
+        output_norm: Normalizer {
+            mean: vec![0.0; 48],
+            std: vec![0.05; 48],
+        },
+        curve: vec![],
+        stop: "test".into(),
+        settings: serde_json::Value::Null,
+    }
+}
+
+fn walk(n: usize, seed: u64) -> Sequence {
+    let mut rng = Rng::new(seed);
+    let mut s = Sequence::new(JointMask::of(&PAPER_JOINTS), SourceInfo::default());
+    for t in 0..n {
+        let mut f = Frame::at(t as f64 / 30.0);
+        for (i, j) in PAPER_JOINTS.iter().enumerate() {
+            let base = Vec3::new(0.05 * i as f64, 0.1 * (i % 5) as f64, 2.5);
+            let sway = Vec3::new((t as f64 * 0.1 + i as f64).sin() * 0.05, 0.0, 0.0);
+            let noise = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.005;
+            f.set(*j, base + sway + noise, TrackingState::Tracked);
+        }
+        if t % 17 == 5 {
+            f.clear(skelfix::JointId::WristLeft);
+        }
+        s.frames.push(f);
+    }
+    s
+}
+
+fn refiners() -> Vec<Box<dyn Refiner>> {
+    let mut v: Vec<Box<dyn Refiner>> = Vec::new();
+    for root in [
+        RootEncoding::Absolute,
+        RootEncoding::Motion,
+        RootEncoding::Correction,
+    ] {
+        v.push(Box::new(PdrnnRefiner::new(&net(7, 1, root)).unwrap()));
+    }
+    v.push(Box::new(
+        VdrnnRefiner::new(
+            &net(7, 1, RootEncoding::Correction),
+            &net(20, 2, RootEncoding::Absolute),
+        )
+        .unwrap(),
+    ));
+    v
+}
+
+/// Property: changing frame t+k never changes outputs up to t (exactly).
+#[test]
+fn refiners_are_causal() {
+    let seq = walk(60, 3);
+    for mut r in refiners() {
+        let base = run(r.as_mut(), &seq).unwrap();
+        for cut in [0usize, 10, 33, 59] {
+            let mut changed = seq.clone();
+            for f in &mut changed.frames[cut..] {
+                for p in f.positions.iter_mut() {
+                    *p += Vec3::new(0.3, -0.2, 0.1);
+                }
+            }
+            let out = run(r.as_mut(), &changed).unwrap();
+            for t in 0..cut {
+                assert_eq!(
+                    out.frames[t],
+                    base.frames[t],
+                    "{}: frame {t} changed by a change at {cut}",
+                    r.name()
+                );
+            }
+            if cut < 59 {
+                assert_ne!(
+                    out.frames[cut],
+                    base.frames[cut],
+                    "{}: the change must show at {cut}",
+                    r.name()
+                );
+            }
+        }
+    }
+}
+
+/// Offline (`run`) and live (stepping frames as they arrive, after a reset) are identical, and
+/// a reset forgets the past.
+#[test]
+fn batch_equals_streaming() {
+    let seq = walk(50, 4);
+    for mut r in refiners() {
+        let offline = run(r.as_mut(), &seq).unwrap();
+        // Stream something else first, then reset: no state may leak.
+        for f in &walk(13, 9).frames {
+            r.step(f).unwrap();
+        }
+        r.reset();
+        for (t, f) in seq.frames.iter().enumerate() {
+            assert_eq!(
+                r.step(f).unwrap(),
+                offline.frames[t],
+                "{} frame {t}",
+                r.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn model_files_round_trip_and_fail_clearly() {
+    let dir = std::env::temp_dir().join(format!("skelfix-model-{}", std::process::id()));
+    let mut networks = BTreeMap::new();
+    networks.insert("pdrnn".to_string(), net(7, 5, RootEncoding::Correction));
+    networks.insert("vdrnn".to_string(), net(20, 6, RootEncoding::Absolute));
+    let m = Model {
+        dataset_fingerprint: "abc".into(),
+        preset: "test".into(),
+        networks,
+    };
+    m.save(&dir).unwrap();
+    assert_eq!(Model::load(&dir).unwrap(), m);
+
+    let wp = dir.join("weights.safetensors");
+    let bytes = std::fs::read(&wp).unwrap();
+    std::fs::write(&wp, &bytes[..bytes.len() - 100]).unwrap();
+    let e = Model::load(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("weights.safetensors") && e.contains("truncated"),
+        "{e}"
+    );
+    let mut bad = bytes.clone();
+    let n = bad.len();
+    bad[n - 50] ^= 0x40;
+    std::fs::write(&wp, &bad).unwrap();
+    let e = Model::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("checksum"), "{e}");
+    std::fs::write(&wp, &bytes).unwrap();
+    let mp = dir.join("model.json");
+    let text = std::fs::read_to_string(&mp).unwrap();
+    std::fs::write(
+        &mp,
+        text.replacen("\"format_version\": 1", "\"format_version\": 7", 1),
+    )
+    .unwrap();
+    let e = Model::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("model.json") && e.contains("version"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
