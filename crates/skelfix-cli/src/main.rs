@@ -1,5 +1,6 @@
 //! `skelfix`: the command-line front end. One module a subcommand.
 
+mod bench;
 mod dataset;
 mod inspect;
 mod progress;
@@ -29,6 +30,8 @@ enum Command {
     Dataset(dataset::DatasetCommand),
     /// Train the pDRNN and vDRNN on a paired dataset.
     Train(train::TrainArgs),
+    /// Time the networks: per-frame latency and training throughput.
+    Bench(bench::BenchArgs),
 }
 
 fn main() {
@@ -38,6 +41,7 @@ fn main() {
         Command::Convert(a) => inspect::convert(a),
         Command::Dataset(c) => dataset::run(c),
         Command::Train(a) => train::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -33,7 +33,7 @@ pub struct TrainArgs {
     /// paper (full-batch L-BFGS, the paper's method) or fast (minibatch Adam, minutes).
     #[arg(long, default_value = "paper")]
     pub preset: String,
-    /// Train only one network (vdrnn reuses the pDRNN already in --model).
+    /// Train only one network (vdrnn reuses the pDRNN in --model, vdrnnplus both networks).
     #[arg(long, value_enum)]
     pub only: Option<Only>,
     /// Override the preset's optimiser.
@@ -51,6 +51,9 @@ pub struct TrainArgs {
     /// Seed of the initialisation (and minibatch order).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Augmented copies of each training repetition (turned, mirrored); 0 = none.
+    #[arg(long)]
+    pub augment: Option<usize>,
     /// pDRNN pose encoding: correction (default), motion, or absolute (the paper's; see the README).
     #[arg(long)]
     pub root: Option<String>,
@@ -61,7 +64,13 @@ pub fn run(a: TrainArgs) -> Result<()> {
         .with_context(|| format!("loading the dataset {}", a.dataset.display()))?;
     let mut cfg = TrainConfig::preset(&a.preset)?;
     cfg.threads = a.threads;
-    for (k, net) in [&mut cfg.pdrnn, &mut cfg.vdrnn].into_iter().enumerate() {
+    if let Some(n) = a.augment {
+        cfg.augment.copies = n;
+    }
+    for (k, net) in [&mut cfg.pdrnn, &mut cfg.vdrnn, &mut cfg.vdrnnplus]
+        .into_iter()
+        .enumerate()
+    {
         if let Some(o) = a.optimizer {
             net.optimizer = match o {
                 OptimizerChoice::Lbfgs => OptimizerConfig::Lbfgs(Default::default()),
@@ -91,15 +100,17 @@ pub fn run(a: TrainArgs) -> Result<()> {
         None => Which::All,
         Some(Only::Pdrnn) => Which::Pdrnn,
         Some(Only::Vdrnn) => Which::Vdrnn,
-        Some(Only::Vdrnnplus) => bail!("vDRNN+ trains on the Kalman fusion's output, which the fusion methods provide; it is not available yet"),
+        Some(Only::Vdrnnplus) => Which::VdrnnPlus,
     };
-    let existing =
-        match which {
-            Which::Vdrnn => Some(Model::load(&a.model).with_context(|| {
-                format!("--only vdrnn needs the pDRNN in {}", a.model.display())
-            })?),
-            _ => None,
-        };
+    let existing = match which {
+        Which::Vdrnn | Which::VdrnnPlus => Some(Model::load(&a.model).with_context(|| {
+            format!(
+                "--only vdrnn/vdrnnplus need the networks trained before them in {}",
+                a.model.display()
+            )
+        })?),
+        _ => None,
+    };
     println!(
         "training on {} ({} train / {} valid / {} test frames), preset {}",
         a.dataset.display(),

@@ -141,6 +141,10 @@ fn model_files_round_trip_and_fail_clearly() {
         dataset_fingerprint: "abc".into(),
         preset: "test".into(),
         networks,
+        kalman: Some(skelfix::refine::fusion::KalmanParams {
+            q: vec![1e-4; 48],
+            r: vec![4e-4; 48],
+        }),
     };
     m.save(&dir).unwrap();
     assert_eq!(Model::load(&dir).unwrap(), m);

@@ -3,6 +3,7 @@
 //! offline and live results cannot differ.
 
 pub mod drnn;
+pub mod fusion;
 
 use crate::skeleton::{Frame, Sequence};
 use crate::Result;

@@ -5,8 +5,8 @@
 //! - vDRNN: velocities of the pDRNN output, `v_t = z~_t - z~_{t-1}` (absolute, `v_0 = 0`), with
 //!   the pDRNN run causally over each repetition exactly as at run time -> mocap velocities;
 //!   windows of 20.
-//! - vDRNN+: velocities of the Kalman output; its input series is built by the fusion module,
-//!   which then calls [`train_net`] the same way (the hook is `train_net` itself).
+//! - vDRNN+: velocities of the Kalman fusion's output `v+_t = x_t - x_{t-1}` (Sec. 4.3), with
+//!   Q and R fitted on the validation split first -> mocap velocities; windows of 20.
 //!
 //! Loss: the sum of squared errors in metres over every step of every window, divided by the
 //! number of terms (a constant: same minimiser). Hidden state zero at each window start,
@@ -21,6 +21,7 @@ use crate::dataset::{PairedDataset, PairedRep, Split};
 use crate::refine::drnn::{
     CurvePoint, Encoder, JointHold, Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet,
 };
+use crate::refine::fusion::{KalmanFusion, KalmanParams};
 use crate::refine::Refiner;
 use crate::rng::Rng;
 use crate::skeleton::relative::to_absolute_vector;
@@ -57,12 +58,77 @@ pub struct NetTrainConfig {
     pub max_seconds: Option<f64>,
 }
 
+/// Training-data augmentation: extra copies of every training repetition, Kinect and mocap
+/// transformed alike, so the networks see what differs between subjects and sessions
+/// (facing direction, handedness) rather than memorising six people. Validation and test data
+/// are never augmented.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AugmentConfig {
+    /// Extra copies per repetition (0 = off).
+    pub copies: usize,
+    /// Each copy turns about the vertical axis through the subject by up to this (degrees).
+    pub yaw_deg: f64,
+    /// Each copy is mirrored (x negated, left and right swapped) with probability one half.
+    pub mirror: bool,
+    pub seed: u64,
+}
+
+impl Default for AugmentConfig {
+    fn default() -> Self {
+        AugmentConfig {
+            copies: 1,
+            yaw_deg: 30.0,
+            mirror: true,
+            seed: 7,
+        }
+    }
+}
+
+/// The training repetitions plus their augmented copies.
+pub fn augment<'a>(
+    reps: impl Iterator<Item = &'a PairedRep>,
+    cfg: &AugmentConfig,
+) -> Vec<PairedRep> {
+    let mut rng = Rng::new(cfg.seed);
+    let mut out = Vec::new();
+    for r in reps {
+        out.push(r.clone());
+        for _ in 0..cfg.copies {
+            let yaw = rng.range(-cfg.yaw_deg, cfg.yaw_deg);
+            let mirror = cfg.mirror && rng.uniform() < 0.5;
+            let mut c = r.clone();
+            // Turn about the vertical through the repetition's mean Kinect SpineMid.
+            let roots: Vec<crate::Vec3> = r
+                .kinect
+                .frames
+                .iter()
+                .filter_map(|f| f.get(crate::JointId::SpineMid))
+                .collect();
+            let centre = roots.iter().fold(crate::Vec3::ZERO, |a, b| a + *b)
+                * (1.0 / roots.len().max(1) as f64);
+            let rot = crate::math::Mat3::rot_y(yaw);
+            for s in [&mut c.kinect, &mut c.mocap] {
+                s.map_positions(|p| rot.mul_vec(p - centre) + centre);
+                if mirror {
+                    s.mirror_x();
+                }
+            }
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// How to train a model (both networks).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
     pub preset: String,
     pub pdrnn: NetTrainConfig,
     pub vdrnn: NetTrainConfig,
+    pub vdrnnplus: NetTrainConfig,
+    #[serde(default)]
+    pub augment: AugmentConfig,
     /// Worker threads for the gradient (0 = all cores).
     pub threads: usize,
     /// Windows per batch inside a thread.
@@ -107,7 +173,9 @@ impl TrainConfig {
         Ok(TrainConfig {
             preset: name.to_string(),
             pdrnn: mk(7, p_opt, 1),
-            vdrnn: mk(20, v_opt, 2),
+            vdrnn: mk(20, v_opt.clone(), 2),
+            vdrnnplus: mk(20, v_opt, 3),
+            augment: AugmentConfig::default(),
             threads: 0,
             chunk: 1024,
         })
@@ -179,31 +247,7 @@ pub fn vdrnn_series<'a>(
                 v
             })
             .collect();
-        let inputs = (0..abs.len())
-            .map(|t| {
-                if t == 0 {
-                    vec![0.0; POSE_DIM]
-                } else {
-                    (0..POSE_DIM).map(|k| abs[t][k] - abs[t - 1][k]).collect()
-                }
-            })
-            .collect();
-        let ok = |t: usize| {
-            PAPER_JOINTS
-                .iter()
-                .all(|j| r.mocap.frames[t].get(*j).is_some())
-        };
-        let targets = (0..abs.len())
-            .map(|t| {
-                (t > 0 && ok(t) && ok(t - 1)).then(|| {
-                    let (mut a, mut b) = ([0.0; POSE_DIM], [0.0; POSE_DIM]);
-                    to_absolute_vector(&r.mocap.frames[t], &mut a);
-                    to_absolute_vector(&r.mocap.frames[t - 1], &mut b);
-                    (0..POSE_DIM).map(|k| a[k] - b[k]).collect()
-                })
-            })
-            .collect();
-        out.push(SeriesPair { inputs, targets });
+        out.push(velocity_series(&abs, r));
     }
     Ok(out)
 }
@@ -361,6 +405,7 @@ pub enum Which {
     All,
     Pdrnn,
     Vdrnn,
+    VdrnnPlus,
 }
 
 /// Trains the model's networks on the dataset's train split, validating on its valid split.
@@ -376,6 +421,7 @@ pub fn train(
         dataset_fingerprint: ds.fingerprint.clone(),
         preset: cfg.preset.clone(),
         networks: Default::default(),
+        kalman: None,
     });
     if model.dataset_fingerprint != ds.fingerprint {
         return Err(Error::Data(format!(
@@ -383,8 +429,9 @@ pub fn train(
             model.dataset_fingerprint, ds.fingerprint
         )));
     }
+    let train = augment(ds.split(Split::Train), &cfg.augment);
     if matches!(which, Which::All | Which::Pdrnn) {
-        let tr = pdrnn_series(ds.split(Split::Train), cfg.pdrnn.root_encoding);
+        let tr = pdrnn_series(train.iter(), cfg.pdrnn.root_encoding);
         let va = pdrnn_series(ds.split(Split::Valid), cfg.pdrnn.root_encoding);
         let net = train_net(
             "pdrnn",
@@ -399,7 +446,7 @@ pub fn train(
     }
     if matches!(which, Which::All | Which::Vdrnn) {
         let p = model.network("pdrnn")?.clone();
-        let tr = vdrnn_series(ds.split(Split::Train), &p)?;
+        let tr = vdrnn_series(train.iter(), &p)?;
         let va = vdrnn_series(ds.split(Split::Valid), &p)?;
         let net = train_net(
             "vdrnn",
@@ -412,7 +459,81 @@ pub fn train(
         )?;
         model.networks.insert("vdrnn".into(), net);
     }
+    if matches!(which, Which::All | Which::VdrnnPlus) {
+        let (p, v) = (
+            model.network("pdrnn")?.clone(),
+            model.network("vdrnn")?.clone(),
+        );
+        // Sec. 4.2: Q and R from the validation split, then vDRNN+ on the Kalman output (4.3).
+        let kalman = KalmanParams::fit(ds.split(Split::Valid), &p, &v)?;
+        let tr = vdrnnplus_series(train.iter(), &p, &v, &kalman)?;
+        let va = vdrnnplus_series(ds.split(Split::Valid), &p, &v, &kalman)?;
+        let net = train_net(
+            "vdrnnplus",
+            &tr,
+            &va,
+            &cfg.vdrnnplus,
+            cfg.threads,
+            cfg.chunk,
+            progress,
+        )?;
+        model.networks.insert("vdrnnplus".into(), net);
+        model.kalman = Some(kalman);
+    }
     Ok(model)
+}
+
+/// Velocity series of a causal pose source against mocap velocities: `v_t = x_t - x_{t-1}`
+/// (`v_0 = 0`) in, `m_t - m_{t-1}` out (None where either mocap pose is incomplete).
+fn velocity_series(poses: &[[f64; POSE_DIM]], rep: &PairedRep) -> SeriesPair {
+    let ok = |t: usize| {
+        PAPER_JOINTS
+            .iter()
+            .all(|j| rep.mocap.frames[t].get(*j).is_some())
+    };
+    let inputs = (0..poses.len())
+        .map(|t| {
+            if t == 0 {
+                vec![0.0; POSE_DIM]
+            } else {
+                (0..POSE_DIM)
+                    .map(|k| poses[t][k] - poses[t - 1][k])
+                    .collect()
+            }
+        })
+        .collect();
+    let targets = (0..poses.len())
+        .map(|t| {
+            (t > 0 && ok(t) && ok(t - 1)).then(|| {
+                let (mut a, mut b) = ([0.0; POSE_DIM], [0.0; POSE_DIM]);
+                to_absolute_vector(&rep.mocap.frames[t], &mut a);
+                to_absolute_vector(&rep.mocap.frames[t - 1], &mut b);
+                (0..POSE_DIM).map(|k| a[k] - b[k]).collect()
+            })
+        })
+        .collect();
+    SeriesPair { inputs, targets }
+}
+
+/// vDRNN+ series (Sec. 4.3): velocities of the Kalman fusion's output -> mocap velocities.
+pub fn vdrnnplus_series<'a>(
+    reps: impl Iterator<Item = &'a PairedRep>,
+    pdrnn: &TrainedNet,
+    vdrnn: &TrainedNet,
+    kalman: &KalmanParams,
+) -> Result<Vec<SeriesPair>> {
+    let mut kf = KalmanFusion::new(pdrnn, vdrnn, kalman.clone())?;
+    let mut out = Vec::new();
+    for r in reps {
+        kf.reset();
+        let mut poses = Vec::with_capacity(r.kinect.len());
+        for f in &r.kinect.frames {
+            kf.step(f)?;
+            poses.push(*kf.state());
+        }
+        out.push(velocity_series(&poses, r));
+    }
+    Ok(out)
 }
 
 /// Mean Euclidean error (m) of a refiner's output against mocap over the 16 joints.

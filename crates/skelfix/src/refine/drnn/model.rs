@@ -69,6 +69,9 @@ pub struct ModelFile {
     pub dataset_fingerprint: String,
     pub preset: String,
     pub networks: BTreeMap<String, NetEntry>,
+    /// Kalman fusion noise (Sec. 4.2), fitted on the validation split.
+    #[serde(default)]
+    pub kalman: Option<crate::refine::fusion::KalmanParams>,
 }
 
 /// A loaded model directory.
@@ -77,6 +80,7 @@ pub struct Model {
     pub dataset_fingerprint: String,
     pub preset: String,
     pub networks: BTreeMap<String, TrainedNet>,
+    pub kalman: Option<crate::refine::fusion::KalmanParams>,
 }
 
 impl TrainedNet {
@@ -142,6 +146,7 @@ impl Model {
             dataset_fingerprint: self.dataset_fingerprint.clone(),
             preset: self.preset.clone(),
             networks: entries,
+            kalman: self.kalman.clone(),
         };
         let mp = dir.join(MODEL_FILE);
         let text = serde_json::to_string_pretty(&mf).map_err(|e| Error::Data(e.to_string()))?;
@@ -246,6 +251,7 @@ impl Model {
             dataset_fingerprint: mf.dataset_fingerprint,
             preset: mf.preset,
             networks,
+            kalman: mf.kalman,
         })
     }
 

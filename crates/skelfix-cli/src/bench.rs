@@ -1,0 +1,191 @@
+//! `skelfix bench`: speed of the networks, printed as a table. Per-frame latency of each
+//! refiner (single thread, median and p99 over many frames), and training throughput: seconds
+//! per full-batch gradient and window-steps per second at 1 and 2 threads, on the UI-PRMD
+//! training split when a dataset is given (else on random windows of the same size).
+
+use anyhow::{Context, Result};
+use clap::Args;
+use skelfix::dataset::{self, Split};
+use skelfix::refine::drnn::{
+    Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet, VdrnnRefiner,
+};
+use skelfix::refine::Refiner;
+use skelfix::rng::Rng;
+use skelfix::skeleton::{Frame, TrackingState, PAPER_JOINTS};
+use skelfix::training::drnn::{pdrnn_series, vdrnn_series};
+use skelfix::training::objective::Objective;
+use skelfix::training::windows::{Normalizer, SeriesPair, WindowSet};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// A trained model (default: randomly initialised networks of the paper's shape; speed does
+    /// not depend on the weights beyond ReLU sparsity).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// A paired dataset for the training throughput (default: random windows).
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    /// Frames timed per refiner.
+    #[arg(long, default_value_t = 3000)]
+    pub frames: usize,
+    /// Full-batch gradients timed per thread count.
+    #[arg(long, default_value_t = 2)]
+    pub gradients: usize,
+    /// Skip the training-throughput part.
+    #[arg(long)]
+    pub latency_only: bool,
+}
+
+fn random_net(window: usize, seed: u64) -> TrainedNet {
+    let config = NetworkConfig::default();
+    let layout = config.layout().expect("the default shape is valid");
+    TrainedNet {
+        params: layout.init(seed),
+        config,
+        root_encoding: RootEncoding::Correction,
+        window,
+        input_norm: Normalizer {
+            mean: vec![0.0; 48],
+            std: vec![0.3; 48],
+        },
+        output_norm: Normalizer {
+            mean: vec![0.0; 48],
+            std: vec![0.05; 48],
+        },
+        curve: vec![],
+        stop: String::new(),
+        settings: serde_json::Value::Null,
+    }
+}
+
+fn frames(n: usize) -> Vec<Frame> {
+    let mut rng = Rng::new(1);
+    (0..n)
+        .map(|t| {
+            let mut f = Frame::at(t as f64 / 30.0);
+            for (i, j) in PAPER_JOINTS.iter().enumerate() {
+                let p = skelfix::Vec3::new(
+                    0.05 * i as f64 + 0.01 * rng.normal(),
+                    0.1 * (i % 5) as f64,
+                    2.5 + 0.01 * rng.normal(),
+                );
+                f.set(*j, p, TrackingState::Tracked);
+            }
+            f
+        })
+        .collect()
+}
+
+fn latency(r: &mut dyn Refiner, input: &[Frame]) -> Result<(f64, f64)> {
+    r.reset();
+    for f in input.iter().take(50) {
+        r.step(f)?;
+    }
+    let mut us = Vec::with_capacity(input.len());
+    for f in input {
+        let t = Instant::now();
+        std::hint::black_box(r.step(std::hint::black_box(f))?);
+        us.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    let med = skelfix::math::percentile(&mut us, 50.0).unwrap_or(f64::NAN);
+    let p99 = skelfix::math::percentile(&mut us, 99.0).unwrap_or(f64::NAN);
+    Ok((med, p99))
+}
+
+pub fn run(a: BenchArgs) -> Result<()> {
+    let (pnet, vnet) = match &a.model {
+        Some(m) => {
+            let model = Model::load(m)?;
+            (
+                model.network("pdrnn")?.clone(),
+                model.network("vdrnn")?.clone(),
+            )
+        }
+        None => (random_net(7, 1), random_net(20, 2)),
+    };
+    let input = frames(a.frames);
+    println!("per-frame latency, one thread ({} frames)", a.frames);
+    println!("| refiner | window | median (us) | p99 (us) |");
+    println!("|---|---|---|---|");
+    let (m, p) = latency(&mut PdrnnRefiner::new(&pnet)?, &input)?;
+    println!("| pdrnn | {} | {m:.1} | {p:.1} |", pnet.window);
+    let (m, p) = latency(&mut VdrnnRefiner::new(&pnet, &vnet)?, &input)?;
+    println!(
+        "| vdrnn (pdrnn + vdrnn) | {} + {} | {m:.1} | {p:.1} |",
+        pnet.window, vnet.window
+    );
+    if a.latency_only {
+        return Ok(());
+    }
+    // Training throughput.
+    let (ptrain, vtrain, source): (Vec<SeriesPair>, Vec<SeriesPair>, String) = match &a.dataset {
+        Some(d) => {
+            let ds = dataset::load(d).with_context(|| format!("loading {}", d.display()))?;
+            let p = pdrnn_series(ds.split(Split::Train), pnet.root_encoding);
+            let v = vdrnn_series(ds.split(Split::Train), &pnet)?;
+            (
+                p,
+                v,
+                format!("UI-PRMD train split, {} frames", ds.frames_in(Split::Train)),
+            )
+        }
+        None => {
+            let mut rng = Rng::new(3);
+            let mk = |rng: &mut Rng| SeriesPair {
+                inputs: (0..40_000)
+                    .map(|_| (0..48).map(|_| rng.normal()).collect())
+                    .collect(),
+                targets: (0..40_000)
+                    .map(|_| Some((0..48).map(|_| rng.normal()).collect()))
+                    .collect(),
+            };
+            let p = vec![mk(&mut rng)];
+            let v = vec![mk(&mut rng)];
+            (p, v, "random windows over 40000 frames".into())
+        }
+    };
+    println!("\ntraining throughput ({source}; full-batch gradient, loss and BPTT)");
+    println!("| network | windows | threads | s / gradient | window-steps / s |");
+    println!("|---|---|---|---|---|");
+    for (name, net, series) in [("pdrnn", &pnet, &ptrain), ("vdrnn", &vnet, &vtrain)] {
+        let layout = net.layout()?;
+        let in_norm = Normalizer::fit(
+            series
+                .iter()
+                .flat_map(|s| s.inputs.iter().map(|v| v.as_slice())),
+            48,
+        );
+        let out_norm = Normalizer::fit(
+            series
+                .iter()
+                .flat_map(|s| s.targets.iter().flatten().map(|v| v.as_slice())),
+            48,
+        );
+        let set = WindowSet::build(series, net.window, &in_norm, &out_norm);
+        let w = out_norm.sse_weights();
+        let mut g = vec![0.0f32; layout.n_params];
+        for threads in [1usize, 2] {
+            let obj = Objective {
+                layout: &layout,
+                set: &set,
+                weights: &w,
+                threads,
+                chunk: 1024,
+            };
+            let t = Instant::now();
+            for _ in 0..a.gradients.max(1) {
+                std::hint::black_box(obj.value_and_grad(&net.params, &mut g, None));
+            }
+            let s = t.elapsed().as_secs_f64() / a.gradients.max(1) as f64;
+            let steps = (set.n_windows() * set.window) as f64;
+            println!(
+                "| {name} | {} | {threads} | {s:.2} | {:.0} |",
+                set.n_windows(),
+                steps / s
+            );
+        }
+    }
+    Ok(())
+}
