@@ -137,7 +137,9 @@ pub struct TrainConfig {
 
 impl TrainConfig {
     /// `paper`: 3 x 256 ReLU, recurrence at the middle layer, full-batch L-BFGS (the paper's
-    /// method), early stopping on validation. `fast`: the same networks trained with minibatch
+    /// method), early stopping on validation, and a wall-clock budget per network (pDRNN 600 s,
+    /// vDRNN and vDRNN+ 540 s each) so the three train within 30 minutes on 2 cores; the
+    /// iterations reached are in the model's training curves. `fast`: the same networks trained with minibatch
     /// Adam for a few epochs (minutes, not the paper's method).
     pub fn preset(name: &str) -> Result<TrainConfig> {
         let net = NetworkConfig::default();
@@ -156,11 +158,12 @@ impl TrainConfig {
             })
         };
         let (p_opt, v_opt, validate_every, patience) = match name {
-            "paper" => (lbfgs(400), lbfgs(150), 5, 8),
+            "paper" => (lbfgs(200), lbfgs(100), 5, 6),
             "fast" => (adam(6, 128), adam(3, 128), 1, 3),
             other => return Err(Error::config("preset", other, "known presets: paper, fast")),
         };
-        let mk = |window, optimizer, seed| NetTrainConfig {
+        let budget = |s: f64| (name == "paper").then_some(s);
+        let mk = |window, optimizer, seed, max_seconds| NetTrainConfig {
             network: net.clone(),
             root_encoding: RootEncoding::Correction,
             window,
@@ -168,13 +171,13 @@ impl TrainConfig {
             seed,
             validate_every,
             patience,
-            max_seconds: None,
+            max_seconds,
         };
         Ok(TrainConfig {
             preset: name.to_string(),
-            pdrnn: mk(7, p_opt, 1),
-            vdrnn: mk(20, v_opt.clone(), 2),
-            vdrnnplus: mk(20, v_opt, 3),
+            pdrnn: mk(7, p_opt, 1, budget(600.0)),
+            vdrnn: mk(20, v_opt.clone(), 2, budget(540.0)),
+            vdrnnplus: mk(20, v_opt, 3, budget(540.0)),
             augment: AugmentConfig::default(),
             threads: 0,
             chunk: 1024,
@@ -304,6 +307,19 @@ pub fn train_net(
     let has_valid = vset.n_windows() > 0;
     let mut p = layout.init(cfg.seed);
     let start = Instant::now();
+    let max_it = match &cfg.optimizer {
+        OptimizerConfig::Lbfgs(l) => l.max_iterations,
+        OptimizerConfig::Adam(a) => a.epochs,
+    };
+    progress(&TrainProgress {
+        network: name,
+        iteration: 0,
+        max_iterations: max_it,
+        train_loss: f64::NAN,
+        valid_loss: None,
+        best_valid_loss: None,
+        seconds: 0.0,
+    });
     let mut curve: Vec<CurvePoint> = Vec::new();
     let mut best: (f64, Vec<f32>) = (f64::INFINITY, p.clone());
     let mut bad = 0usize;
