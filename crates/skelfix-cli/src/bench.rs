@@ -6,15 +6,14 @@
 use anyhow::{Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
-use skelfix::refine::drnn::{
-    Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet, VdrnnRefiner,
-};
+use skelfix::refine::drnn::{Model, NetworkConfig, PdrnnRefiner, TrainedNet, VdrnnRefiner};
 use skelfix::refine::Refiner;
 use skelfix::rng::Rng;
 use skelfix::skeleton::{Frame, TrackingState, PAPER_JOINTS};
 use skelfix::training::drnn::{pdrnn_series, vdrnn_series};
 use skelfix::training::objective::Objective;
 use skelfix::training::windows::{Normalizer, SeriesPair, WindowSet};
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -38,26 +37,14 @@ pub struct BenchArgs {
     pub latency_only: bool,
 }
 
-fn random_net(window: usize, seed: u64) -> TrainedNet {
-    let config = NetworkConfig::default();
-    let layout = config.layout().expect("the default shape is valid");
-    TrainedNet {
-        params: layout.init(seed),
-        config,
-        root_encoding: RootEncoding::Correction,
+fn random_net(window: usize, seed: u64) -> Result<TrainedNet> {
+    Ok(TrainedNet::untrained(
+        NetworkConfig::default(),
         window,
-        input_norm: Normalizer {
-            mean: vec![0.0; 48],
-            std: vec![0.3; 48],
-        },
-        output_norm: Normalizer {
-            mean: vec![0.0; 48],
-            std: vec![0.05; 48],
-        },
-        curve: vec![],
-        stop: String::new(),
-        settings: serde_json::Value::Null,
-    }
+        seed,
+        0.3,
+        0.05,
+    )?)
 }
 
 fn frames(n: usize) -> Vec<Frame> {
@@ -103,7 +90,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 model.network("vdrnn")?.clone(),
             )
         }
-        None => (random_net(7, 1), random_net(20, 2)),
+        None => (random_net(7, 1)?, random_net(20, 2)?),
     };
     let input = frames(a.frames);
     println!("per-frame latency, one thread ({} frames)", a.frames);

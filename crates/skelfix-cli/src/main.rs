@@ -2,6 +2,7 @@
 
 mod bench;
 mod dataset;
+mod eval;
 mod inspect;
 mod progress;
 mod train;
@@ -32,6 +33,10 @@ enum Command {
     Train(train::TrainArgs),
     /// Time the networks: per-frame latency and training throughput.
     Bench(bench::BenchArgs),
+    /// Evaluate every tracker on a split of a paired dataset.
+    Eval(eval::EvalArgs),
+    /// Refine a recording with one tracker.
+    Refine(eval::RefineArgs),
 }
 
 fn main() {
@@ -42,6 +47,8 @@ fn main() {
         Command::Dataset(c) => dataset::run(c),
         Command::Train(a) => train::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Eval(a) => eval::eval(a),
+        Command::Refine(a) => eval::refine(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

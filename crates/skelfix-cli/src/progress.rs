@@ -46,8 +46,13 @@ impl Progress {
         let width = 30;
         let filled = (frac * width as f64) as usize;
         let bar: String = "#".repeat(filled) + &"-".repeat(width - filled);
+        let eta = if eta.is_finite() {
+            format!("{eta:.0}s")
+        } else {
+            "-".to_string()
+        };
         let line = format!(
-            "{} [{bar}] {done}/{total} {elapsed:.0}s elapsed, ETA {eta:.0}s {message}",
+            "{} [{bar}] {done}/{total} {elapsed:.0}s elapsed, ETA {eta} {message}",
             self.label
         );
         let mut err = std::io::stderr().lock();

@@ -83,7 +83,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
                 OptimizerConfig::Adam(ad) => ad.epochs = n,
             }
         }
-        net.max_seconds = a.max_seconds;
+        if a.max_seconds.is_some() {
+            net.max_seconds = a.max_seconds;
+        }
         if let Some(s) = a.seed {
             net.seed = s + k as u64;
         }
@@ -126,8 +128,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
             bars.push((p.network.to_string(), Progress::new(p.network)));
         }
         let msg = format!(
-            "loss {:.5} valid {} best {}",
-            p.train_loss,
+            "loss {} valid {} best {}",
+            if p.train_loss.is_finite() {
+                format!("{:.5}", p.train_loss)
+            } else {
+                "-".into()
+            },
             p.valid_loss.map_or("-".into(), |v| format!("{v:.5}")),
             p.best_valid_loss.map_or("-".into(), |v| format!("{v:.5}"))
         );
@@ -136,6 +142,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
         }
     })?;
     model.save(&a.model)?;
+    // The fusion trackers' training sets and gating variances come from the same dataset.
+    let fusion_path = a.model.join(skelfix::refine::fusion::data::FUSION_JSON);
+    if model.networks.contains_key("vdrnnplus") && model.kalman.is_some() {
+        std::fs::remove_file(&fusion_path).ok();
+        crate::eval::fusion_data(&a.model, &model, Some(&ds))?;
+    }
     println!(
         "trained in {:.0} s; wrote {}",
         started.elapsed().as_secs_f64(),

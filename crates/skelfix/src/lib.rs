@@ -5,8 +5,13 @@
 //! Layout: [`skeleton`] (joint tables, frames, transforms, alignment), [`io`] (formats),
 //! [`dataset`] (paired Kinect/mocap data), [`metrics`].
 
+// Numeric kernels walk several fixed-size arrays in lockstep (component k of a pose, its
+// velocity, its gate); indexed loops mirror the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod dataset;
 pub mod error;
+pub mod experiment;
 pub mod io;
 pub mod math;
 pub mod metrics;

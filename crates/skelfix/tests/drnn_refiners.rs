@@ -4,10 +4,11 @@
 use skelfix::refine::drnn::{
     Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet, VdrnnRefiner,
 };
+use skelfix::refine::fusion::data::FusionParams;
+use skelfix::refine::fusion::{self, FusionData, KalmanParams, SoftKnnConfig, TRACKERS};
 use skelfix::refine::{run, Refiner};
 use skelfix::rng::Rng;
 use skelfix::skeleton::{Frame, JointMask, Sequence, SourceInfo, TrackingState, PAPER_JOINTS};
-use skelfix::training::windows::Normalizer;
 use skelfix::Vec3;
 use std::collections::BTreeMap;
 
@@ -16,23 +17,9 @@ fn net(window: usize, seed: u64, root: RootEncoding) -> TrainedNet {
         hidden: vec![16, 16, 16],
         ..Default::default()
     };
-    let layout = config.layout().unwrap();
     TrainedNet {
-        params: layout.init(seed),
-        config,
         root_encoding: root,
-        window,
-        input_norm: Normalizer {
-            mean: vec![0.0; 48],
-            std: vec![0.2; 48],
-        },
-        output_norm: Normalizer {
-            mean: vec![0.0; 48],
-            std: vec![0.05; 48],
-        },
-        curve: vec![],
-        stop: "test".into(),
-        settings: serde_json::Value::Null,
+        ..TrainedNet::untrained(config, window, seed, 0.2, 0.05).unwrap()
     }
 }
 
@@ -55,6 +42,48 @@ fn walk(n: usize, seed: u64) -> Sequence {
     s
 }
 
+/// A model of small untrained networks with Kalman noise, and fusion data drawn from poses like
+/// the test walk's (so neighbours are found and gates sometimes pass).
+fn small_model() -> (Model, FusionData) {
+    let mut networks = BTreeMap::new();
+    networks.insert("pdrnn".to_string(), net(7, 1, RootEncoding::Correction));
+    networks.insert("vdrnn".to_string(), net(20, 2, RootEncoding::Absolute));
+    networks.insert("vdrnnplus".to_string(), net(20, 3, RootEncoding::Absolute));
+    let kalman = KalmanParams {
+        q: vec![1e-4; 48],
+        r: vec![4e-4; 48],
+    };
+    let model = Model {
+        dataset_fingerprint: "x".into(),
+        preset: "test".into(),
+        networks,
+        kalman: Some(kalman.clone()),
+    };
+    let mut keys = Vec::new();
+    for f in &walk(400, 11).frames {
+        let mut v = [0.0; 48];
+        skelfix::skeleton::relative::to_absolute_vector(f, &mut v);
+        keys.push(v);
+    }
+    let targets: Vec<[f64; 48]> = keys.iter().map(|k| k.map(|x| x + 0.01)).collect();
+    let params = FusionParams {
+        sigma2_vdrnn: vec![1e-4; 48],
+        sigma2_raw: vec![2e-4; 48],
+        sigma2_vdrnnplus: vec![1e-4; 48],
+        kalman_raw_control: kalman,
+        n_points: keys.len(),
+        tensor_fnv1a64: vec![],
+    };
+    let fusion = FusionData {
+        keys_pdrnn: keys.clone(),
+        keys_raw: keys.clone(),
+        keys_kalman: keys,
+        targets,
+        params,
+    };
+    (model, fusion)
+}
+
 fn refiners() -> Vec<Box<dyn Refiner>> {
     let mut v: Vec<Box<dyn Refiner>> = Vec::new();
     for root in [
@@ -71,7 +100,30 @@ fn refiners() -> Vec<Box<dyn Refiner>> {
         )
         .unwrap(),
     ));
+    let (model, fusion) = small_model();
+    let knn = SoftKnnConfig { k: 30, theta: 0.05 };
+    for id in TRACKERS {
+        v.push(fusion::build(id, &model, &fusion, &knn).unwrap());
+    }
     v
+}
+
+#[test]
+fn fusion_data_round_trips() {
+    let (model, fusion) = small_model();
+    let dir = std::env::temp_dir().join(format!("skelfix-fusion-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    fusion.save(&dir).unwrap();
+    let back = FusionData::load(&dir).unwrap();
+    assert_eq!(back.targets.len(), fusion.targets.len());
+    // f32 storage: 1e-6 m.
+    assert!((back.keys_kalman[7][5] - fusion.keys_kalman[7][5]).abs() < 1e-6);
+    let e = fusion::build("nonsense", &model, &back, &SoftKnnConfig::default())
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(e.contains("nonsense") && e.contains("sknnkf"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Property: changing frame t+k never changes outputs up to t (exactly).

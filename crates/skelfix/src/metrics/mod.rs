@@ -1,6 +1,10 @@
 //! Measures of a trajectory. This module holds the ground-truth-free ones (jerk, bone-length
 //! variation, tracking-state counts) used by `inspect`.
 
+pub mod accuracy;
+
+pub use accuracy::{Accumulator, Metrics};
+
 use crate::skeleton::{JointId, Sequence, TrackingState};
 use serde::{Deserialize, Serialize};
 

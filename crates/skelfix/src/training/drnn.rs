@@ -137,8 +137,8 @@ pub struct TrainConfig {
 
 impl TrainConfig {
     /// `paper`: 3 x 256 ReLU, recurrence at the middle layer, full-batch L-BFGS (the paper's
-    /// method), early stopping on validation, and a wall-clock budget per network (pDRNN 600 s,
-    /// vDRNN and vDRNN+ 540 s each) so the three train within 30 minutes on 2 cores; the
+    /// method), early stopping on validation, and a wall-clock budget per network (pDRNN 800 s,
+    /// vDRNN and vDRNN+ 450 s each) so the three train within 30 minutes on 2 cores; the
     /// iterations reached are in the model's training curves. `fast`: the same networks trained with minibatch
     /// Adam for a few epochs (minutes, not the paper's method).
     pub fn preset(name: &str) -> Result<TrainConfig> {
@@ -175,9 +175,9 @@ impl TrainConfig {
         };
         Ok(TrainConfig {
             preset: name.to_string(),
-            pdrnn: mk(7, p_opt, 1, budget(600.0)),
-            vdrnn: mk(20, v_opt.clone(), 2, budget(540.0)),
-            vdrnnplus: mk(20, v_opt, 3, budget(540.0)),
+            pdrnn: mk(7, p_opt, 1, budget(800.0)),
+            vdrnn: mk(20, v_opt.clone(), 2, budget(450.0)),
+            vdrnnplus: mk(20, v_opt, 3, budget(450.0)),
             augment: AugmentConfig::default(),
             threads: 0,
             chunk: 1024,

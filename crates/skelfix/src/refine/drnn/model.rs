@@ -84,6 +84,36 @@ pub struct Model {
 }
 
 impl TrainedNet {
+    /// A freshly initialised (untrained) network with identity-like normalisation of the given
+    /// scales: for benchmarks and tests that need the shape, not the weights.
+    pub fn untrained(
+        config: NetworkConfig,
+        window: usize,
+        seed: u64,
+        in_std: f32,
+        out_std: f32,
+    ) -> Result<TrainedNet> {
+        let layout = config.layout()?;
+        let (i, o) = (config.input_dim, config.output_dim);
+        Ok(TrainedNet {
+            params: layout.init(seed),
+            config,
+            root_encoding: RootEncoding::default(),
+            window,
+            input_norm: Normalizer {
+                mean: vec![0.0; i],
+                std: vec![in_std; i],
+            },
+            output_norm: Normalizer {
+                mean: vec![0.0; o],
+                std: vec![out_std; o],
+            },
+            curve: vec![],
+            stop: "untrained".into(),
+            settings: serde_json::Value::Null,
+        })
+    }
+
     pub fn layout(&self) -> Result<Layout> {
         let l = self.config.layout()?;
         if l.n_params != self.params.len() {
@@ -101,21 +131,115 @@ fn f32_bytes(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
+/// Writes named F32 tensors in the safetensors layout; returns each tensor's FNV-1a 64 (hex).
+pub fn write_safetensors(path: &Path, tensors: &[(&str, &[f32])]) -> Result<Vec<String>> {
+    let mut header = serde_json::Map::new();
+    let mut data = Vec::new();
+    let mut sums = Vec::new();
+    for (name, t) in tensors {
+        let bytes = f32_bytes(t);
+        let begin = data.len();
+        data.extend_from_slice(&bytes);
+        header.insert(
+            name.to_string(),
+            serde_json::json!({"dtype": "F32", "shape": [t.len()], "data_offsets": [begin, data.len()]}),
+        );
+        sums.push(format!("{:016x}", fnv1a64(&bytes)));
+    }
+    let h = serde_json::to_vec(&serde_json::Value::Object(header))
+        .map_err(|e| Error::Data(e.to_string()))?;
+    let mut file = Vec::with_capacity(8 + h.len() + data.len());
+    file.extend_from_slice(&(h.len() as u64).to_le_bytes());
+    file.extend_from_slice(&h);
+    file.extend_from_slice(&data);
+    std::fs::write(path, file).map_err(|e| Error::io(path, e))?;
+    Ok(sums)
+}
+
+/// Reads named F32 tensors, checking each against its expected FNV-1a 64 (hex) and length.
+pub fn read_safetensors(path: &Path, want: &[(&str, &str, usize)]) -> Result<Vec<Vec<f32>>> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    if bytes.len() < 8 {
+        return Err(Error::format(path, "truncated: no safetensors header"));
+    }
+    let mut len = [0u8; 8];
+    len.copy_from_slice(&bytes[..8]);
+    let hlen = u64::from_le_bytes(len) as usize;
+    let hend = 8usize
+        .checked_add(hlen)
+        .filter(|e| *e <= bytes.len())
+        .ok_or_else(|| {
+            Error::format(
+                path,
+                format!(
+                    "truncated: header of {hlen} bytes, file has {}",
+                    bytes.len()
+                ),
+            )
+        })?;
+    let header: serde_json::Value = serde_json::from_slice(&bytes[8..hend])
+        .map_err(|e| Error::format(path, format!("corrupt header: {e}")))?;
+    let data = &bytes[hend..];
+    let mut out = Vec::new();
+    for (name, sum, n) in want {
+        let t = header
+            .get(*name)
+            .ok_or_else(|| Error::format(path, format!("no tensor {name:?}")))?;
+        if t.get("dtype").and_then(|d| d.as_str()) != Some("F32") {
+            return Err(Error::format(path, format!("tensor {name:?} is not F32")));
+        }
+        let off: Vec<usize> = t
+            .get("data_offsets")
+            .and_then(|o| o.as_array())
+            .map(|a| {
+                a.iter()
+                    .filter_map(|x| x.as_u64().map(|x| x as usize))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let (b, end) = match off[..] {
+            [b, end] if b <= end && end <= data.len() => (b, end),
+            _ => {
+                return Err(Error::format(
+                    path,
+                    format!("tensor {name:?}: byte range {off:?} outside the file's {} data bytes (truncated?)", data.len()),
+                ))
+            }
+        };
+        let raw = &data[b..end];
+        if format!("{:016x}", fnv1a64(raw)) != *sum {
+            return Err(Error::format(
+                path,
+                format!("tensor {name:?}: checksum mismatch, the file is corrupt"),
+            ));
+        }
+        if raw.len() != 4 * n {
+            return Err(Error::format(
+                path,
+                format!("tensor {name:?}: {} bytes for {n} values", raw.len()),
+            ));
+        }
+        out.push(
+            raw.chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect(),
+        );
+    }
+    Ok(out)
+}
+
 impl Model {
     /// Writes `dir/model.json` and `dir/weights.safetensors`.
     pub fn save(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let mut header = serde_json::Map::new();
-        let mut data = Vec::new();
+        let tensors: Vec<(&str, &[f32])> = self
+            .networks
+            .iter()
+            .map(|(n, t)| (n.as_str(), t.params.as_slice()))
+            .collect();
+        let sums = write_safetensors(&dir.join(WEIGHTS_FILE), &tensors)?;
         let mut entries = BTreeMap::new();
-        for (name, net) in &self.networks {
-            let bytes = f32_bytes(&net.params);
-            let begin = data.len();
-            data.extend_from_slice(&bytes);
-            header.insert(
-                name.clone(),
-                serde_json::json!({"dtype": "F32", "shape": [net.params.len()], "data_offsets": [begin, data.len()]}),
-            );
+        for ((name, net), sum) in self.networks.iter().zip(sums) {
             entries.insert(
                 name.clone(),
                 NetEntry {
@@ -128,18 +252,10 @@ impl Model {
                     curve: net.curve.clone(),
                     stop: net.stop.clone(),
                     settings: net.settings.clone(),
-                    weights_fnv1a64: format!("{:016x}", fnv1a64(&bytes)),
+                    weights_fnv1a64: sum,
                 },
             );
         }
-        let h = serde_json::to_vec(&serde_json::Value::Object(header))
-            .map_err(|e| Error::Data(e.to_string()))?;
-        let mut file = Vec::with_capacity(8 + h.len() + data.len());
-        file.extend_from_slice(&(h.len() as u64).to_le_bytes());
-        file.extend_from_slice(&h);
-        file.extend_from_slice(&data);
-        let wp = dir.join(WEIGHTS_FILE);
-        std::fs::write(&wp, file).map_err(|e| Error::io(&wp, e))?;
         let mf = ModelFile {
             format_version: MODEL_FORMAT_VERSION,
             skelfix_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -170,68 +286,14 @@ impl Model {
         let mf: ModelFile =
             serde_json::from_value(v).map_err(|e| Error::format(&mp, e.to_string()))?;
         let wp = dir.join(WEIGHTS_FILE);
-        let bytes = std::fs::read(&wp).map_err(|e| Error::io(&wp, e))?;
-        if bytes.len() < 8 {
-            return Err(Error::format(&wp, "truncated: no safetensors header"));
-        }
-        let hlen = u64::from_le_bytes(bytes[..8].try_into().unwrap_or_default()) as usize;
-        let hend = 8usize
-            .checked_add(hlen)
-            .filter(|e| *e <= bytes.len())
-            .ok_or_else(|| {
-                Error::format(
-                    &wp,
-                    format!(
-                        "truncated: header of {hlen} bytes, file has {}",
-                        bytes.len()
-                    ),
-                )
-            })?;
-        let header: serde_json::Value = serde_json::from_slice(&bytes[8..hend])
-            .map_err(|e| Error::format(&wp, format!("corrupt header: {e}")))?;
-        let data = &bytes[hend..];
+        let want: Vec<(&str, &str, usize)> = mf
+            .networks
+            .iter()
+            .map(|(n, e)| (n.as_str(), e.weights_fnv1a64.as_str(), e.n_params))
+            .collect();
+        let tensors = read_safetensors(&wp, &want)?;
         let mut networks = BTreeMap::new();
-        for (name, e) in mf.networks {
-            let t = header
-                .get(&name)
-                .ok_or_else(|| Error::format(&wp, format!("no tensor {name:?}")))?;
-            if t.get("dtype").and_then(|d| d.as_str()) != Some("F32") {
-                return Err(Error::format(&wp, format!("tensor {name:?} is not F32")));
-            }
-            let off: Vec<usize> = t
-                .get("data_offsets")
-                .and_then(|o| o.as_array())
-                .map(|a| {
-                    a.iter()
-                        .filter_map(|x| x.as_u64().map(|x| x as usize))
-                        .collect()
-                })
-                .unwrap_or_default();
-            let (b, end) = match off[..] {
-                [b, end] if b <= end && end <= data.len() => (b, end),
-                _ => return Err(Error::format(&wp, format!("tensor {name:?}: byte range {off:?} outside the file's {} data bytes (truncated?)", data.len()))),
-            };
-            let raw = &data[b..end];
-            if format!("{:016x}", fnv1a64(raw)) != e.weights_fnv1a64 {
-                return Err(Error::format(
-                    &wp,
-                    format!("tensor {name:?}: checksum mismatch, the weights are corrupt"),
-                ));
-            }
-            if raw.len() != 4 * e.n_params {
-                return Err(Error::format(
-                    &wp,
-                    format!(
-                        "tensor {name:?}: {} bytes for {} parameters",
-                        raw.len(),
-                        e.n_params
-                    ),
-                ));
-            }
-            let params: Vec<f32> = raw
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect();
+        for ((name, e), params) in mf.networks.into_iter().zip(tensors) {
             let net = TrainedNet {
                 config: e.config,
                 root_encoding: e.root_encoding,

@@ -11,7 +11,7 @@
 
 use super::linalg::vec_mat_acc;
 use super::model::TrainedNet;
-use super::network::{Architecture, Layout};
+use super::network::{Architecture, LayerSlots, Layout};
 use crate::training::windows::Normalizer;
 use crate::Result;
 
@@ -104,24 +104,9 @@ impl NetRunner {
         let ls = &self.layout.layers;
         self.in_norm.apply(input, &mut self.x);
         // Feed-forward prefix below the first recurrent layer.
-        let mut width = self.layout.config.input_dim;
+        let width = self.layout.config.input_dim;
         self.a[..width].copy_from_slice(&self.x);
-        for ly in &ls[..self.first_rec] {
-            dense(
-                p,
-                ly.u,
-                ly.b,
-                ly.input,
-                ly.width,
-                &self.a[..ly.input],
-                &mut self.b[..ly.width],
-            );
-            for v in &mut self.b[..ly.width] {
-                *v = v.max(0.0);
-            }
-            std::mem::swap(&mut self.a, &mut self.b);
-            width = ly.width;
-        }
+        let width = relu_stack(p, &ls[..self.first_rec], width, &mut self.a, &mut self.b);
         // Input projection of the first recurrent layer, into the ring.
         let r = &ls[self.first_rec];
         let slot = self.head;
@@ -138,24 +123,9 @@ impl NetRunner {
     fn finish(&mut self, out: &mut [f64]) {
         let p = &self.params;
         let ls = &self.layout.layers;
-        let mut w = ls[self.last_rec].width;
+        let w = ls[self.last_rec].width;
         self.a[..w].copy_from_slice(&self.h[self.last_rec]);
-        for ly in &ls[self.last_rec + 1..] {
-            dense(
-                p,
-                ly.u,
-                ly.b,
-                ly.input,
-                ly.width,
-                &self.a[..ly.input],
-                &mut self.b[..ly.width],
-            );
-            for v in &mut self.b[..ly.width] {
-                *v = v.max(0.0);
-            }
-            std::mem::swap(&mut self.a, &mut self.b);
-            w = ly.width;
-        }
+        let w = relu_stack(p, &ls[self.last_rec + 1..], w, &mut self.a, &mut self.b);
         let od = self.layout.config.output_dim;
         dense(
             p,
@@ -225,6 +195,34 @@ impl NetRunner {
             }
         }
     }
+}
+
+/// Runs feed-forward ReLU `layers` on the first `width` values of `a` (using `b` as scratch);
+/// leaves the result at the front of `a` and returns its width.
+fn relu_stack(
+    p: &[f32],
+    layers: &[LayerSlots],
+    mut width: usize,
+    a: &mut Vec<f32>,
+    b: &mut Vec<f32>,
+) -> usize {
+    for ly in layers {
+        dense(
+            p,
+            ly.u,
+            ly.b,
+            ly.input,
+            ly.width,
+            &a[..ly.input],
+            &mut b[..ly.width],
+        );
+        for v in &mut b[..ly.width] {
+            *v = v.max(0.0);
+        }
+        std::mem::swap(a, b);
+        width = ly.width;
+    }
+    width
 }
 
 /// `out = bias + x U` with U at `u` (rows x cols) and bias at `b`.

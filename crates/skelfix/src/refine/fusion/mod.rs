@@ -1,5 +1,12 @@
-//! Fusion of the two networks' outputs (Sec. 4): Kalman filtering.
+//! Fusion of the two networks' outputs (Sec. 4): soft-KNN, Kalman filtering, both chained
+//! (sKNNkF), and the paper's ablations, as the nine trackers of Sec. 6.2.
 
+pub mod data;
 pub mod kalman;
+pub mod soft_knn;
+pub mod trackers;
 
+pub use data::FusionData;
 pub use kalman::{DiagonalKalman, KalmanFusion, KalmanParams};
+pub use soft_knn::{NeighbourIndex, SoftKnn, SoftKnnConfig};
+pub use trackers::{build, TRACKERS};

@@ -1,0 +1,166 @@
+//! `skelfix eval --dataset D --model M [--split test] [--json]` and
+//! `skelfix refine --model M --method ID IN -o OUT`.
+
+use crate::inspect::InputArgs;
+use crate::progress::Progress;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use skelfix::dataset::{self, Split};
+use skelfix::experiment::evaluate;
+use skelfix::refine::drnn::Model;
+use skelfix::refine::fusion::{self, FusionData, SoftKnnConfig, TRACKERS};
+use std::path::{Path, PathBuf};
+
+/// The fusion data saved beside the model, or fitted on the dataset (and saved) when absent.
+pub fn fusion_data(
+    model_dir: &Path,
+    model: &Model,
+    ds: Option<&dataset::PairedDataset>,
+) -> Result<FusionData> {
+    if model_dir.join(fusion::data::FUSION_JSON).exists() {
+        return Ok(FusionData::load(model_dir)?);
+    }
+    let Some(ds) = ds else {
+        bail!(
+            "{} has no fusion data: run `skelfix eval` or `skelfix train` with the dataset first",
+            model_dir.display()
+        );
+    };
+    eprintln!(
+        "fitting the fusion data (soft-KNN sets, gating variances) on {} ...",
+        ds.fingerprint
+    );
+    let f = FusionData::fit(ds, model)?;
+    f.save(model_dir)?;
+    Ok(f)
+}
+
+#[derive(Args)]
+pub struct EvalArgs {
+    #[arg(long)]
+    pub dataset: PathBuf,
+    #[arg(long)]
+    pub model: PathBuf,
+    /// train, valid or test.
+    #[arg(long, default_value = "test")]
+    pub split: String,
+    /// Print JSON: {"methods": [{"name", "ape_m", "aje_m_per_frame3", ...}]}.
+    #[arg(long)]
+    pub json: bool,
+    /// Tracker ids, comma-separated (default: all nine).
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Option<Vec<String>>,
+    /// Soft-KNN neighbours.
+    #[arg(long, default_value_t = 300)]
+    pub k: usize,
+    /// Soft-KNN density threshold.
+    #[arg(long, default_value_t = 0.05)]
+    pub theta: f64,
+}
+
+pub fn eval(a: EvalArgs) -> Result<()> {
+    let ds =
+        dataset::load(&a.dataset).with_context(|| format!("loading {}", a.dataset.display()))?;
+    let model = Model::load(&a.model)?;
+    if model.dataset_fingerprint != ds.fingerprint {
+        eprintln!(
+            "warning: the model was trained on dataset {}, this is {}",
+            model.dataset_fingerprint, ds.fingerprint
+        );
+    }
+    let split = Split::parse(&a.split)
+        .with_context(|| format!("--split {:?}: expected train, valid or test", a.split))?;
+    let fd = fusion_data(&a.model, &model, Some(&ds))?;
+    let methods: Vec<String> = a
+        .methods
+        .unwrap_or_else(|| TRACKERS.iter().map(|s| s.to_string()).collect());
+    let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
+    let knn = SoftKnnConfig {
+        k: a.k,
+        theta: a.theta,
+    };
+    let bar = Progress::new("evaluating");
+    let report = evaluate(&ds, &model, &fd, &ids, split, &knn, &mut |m, d, t| {
+        bar.update(d, t, m)
+    })?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!(
+        "{:<11} {:>8} {:>10} {:>9} {:>9} {:>8} {:>7} {:>7} {:>9} {:>9}",
+        "method",
+        "APE mm",
+        "AJE m/f^3",
+        "AJE m/s^3",
+        "acc mm/f2",
+        "bone CV",
+        "PCK5",
+        "PCK10",
+        "worst mm",
+        "step us"
+    );
+    for m in &report.methods {
+        let x = &m.metrics;
+        println!(
+            "{:<11} {:>8.1} {:>10.5} {:>9.1} {:>9.2} {:>8.4} {:>7.3} {:>7.3} {:>9.1} {:>9.0}",
+            m.name,
+            x.ape_m * 1000.0,
+            x.aje_m_per_frame3,
+            x.aje_m_per_s3,
+            x.accel_error_mm_per_frame2,
+            x.bone_length_cv,
+            x.pck_5cm,
+            x.pck_10cm,
+            x.worst_frames_ape_m * 1000.0,
+            m.median_step_us
+        );
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct RefineArgs {
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Tracker id: kinect, pdrnn, sknn, kf, sknnkf, sknn-pdrnn, sknn-vdrnn, naive-sknn, kf-pdrnn.
+    #[arg(long, default_value = "sknnkf")]
+    pub method: String,
+    /// A recording in any supported format.
+    pub input: PathBuf,
+    /// Output: .csv or .jsonl.
+    #[arg(short, long)]
+    pub out: PathBuf,
+    /// The paired dataset, to fit the fusion data if the model directory lacks it.
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    #[command(flatten)]
+    pub opts: InputArgs,
+}
+
+pub fn refine(a: RefineArgs) -> Result<()> {
+    let model = Model::load(&a.model)?;
+    let ds = match &a.dataset {
+        Some(d) => Some(dataset::load(d)?),
+        None => None,
+    };
+    let fd = fusion_data(&a.model, &model, ds.as_ref())?;
+    let mut seq = skelfix::io::read(&a.input, &a.opts.options()?)?;
+    // The networks were trained on 30 Hz: resample anything else.
+    if let Some(rate) = seq.rate() {
+        if (rate - 30.0).abs() > 1.5 {
+            eprintln!("input is {rate:.1} Hz: resampling to 30 Hz first");
+            seq = skelfix::skeleton::resample(&seq, &Default::default())?;
+        }
+    }
+    let mut tracker = fusion::build(&a.method, &model, &fd, &SoftKnnConfig::default())?;
+    let out = skelfix::refine::run(tracker.as_mut(), &seq)?;
+    skelfix::io::write(&a.out, &out)?;
+    println!(
+        "refined {} frames with {} into {}",
+        out.len(),
+        a.method,
+        a.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,102 @@
+//! The experiment runner: every tracker over a split of a paired dataset, metric by metric,
+//! with per-exercise breakdowns and the frames where raw Kinect is worst.
+
+use crate::dataset::{PairedDataset, Split};
+use crate::metrics::accuracy::{frame_errors, Accumulator, Metrics};
+use crate::refine::drnn::Model;
+use crate::refine::fusion::{self, FusionData, SoftKnnConfig};
+use crate::refine::run;
+use crate::Result;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A method's results: the metrics over the split and per exercise.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MethodResult {
+    pub name: String,
+    #[serde(flatten)]
+    pub metrics: Metrics,
+    pub per_exercise: BTreeMap<String, ExerciseResult>,
+    /// Median per-frame refinement time over the split, microseconds (one thread).
+    pub median_step_us: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExerciseResult {
+    pub ape_m: f64,
+    pub aje_m_per_frame3: f64,
+    pub frames: usize,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    pub split: String,
+    pub dataset_fingerprint: String,
+    pub methods: Vec<MethodResult>,
+}
+
+/// Runs `methods` (tracker ids) on `split`.
+pub fn evaluate(
+    ds: &PairedDataset,
+    model: &Model,
+    fusion_data: &FusionData,
+    methods: &[&str],
+    split: Split,
+    knn: &SoftKnnConfig,
+    progress: &mut dyn FnMut(&str, usize, usize),
+) -> Result<EvalReport> {
+    let reps: Vec<_> = ds.split(split).collect();
+    // The worst 10% of frames by raw Kinect error, over the whole split.
+    let errs: Vec<Vec<Option<f64>>> = reps
+        .iter()
+        .map(|r| frame_errors(&r.kinect, &r.mocap))
+        .collect();
+    let mut all: Vec<f64> = errs.iter().flatten().flatten().copied().collect();
+    let cut = crate::math::percentile(&mut all, 90.0).unwrap_or(f64::INFINITY);
+    let worst: Vec<Vec<bool>> = errs
+        .iter()
+        .map(|e| e.iter().map(|v| v.is_some_and(|v| v >= cut)).collect())
+        .collect();
+    let mut out = Vec::new();
+    for (mi, id) in methods.iter().enumerate() {
+        let mut tracker = fusion::build(id, model, fusion_data, knn)?;
+        let mut acc = Accumulator::default();
+        let mut per_ex: BTreeMap<String, Accumulator> = BTreeMap::new();
+        let mut times = Vec::new();
+        for (ri, r) in reps.iter().enumerate() {
+            let start = std::time::Instant::now();
+            let est = run(tracker.as_mut(), &r.kinect)?;
+            times.push(start.elapsed().as_secs_f64() * 1e6 / r.kinect.len().max(1) as f64);
+            acc.add(&est, &r.mocap, &worst[ri]);
+            per_ex
+                .entry(format!("m{:02}", r.info.exercise))
+                .or_default()
+                .add(&est, &r.mocap, &[]);
+            progress(id, mi * reps.len() + ri + 1, methods.len() * reps.len());
+        }
+        out.push(MethodResult {
+            name: id.to_string(),
+            metrics: acc.finish(),
+            per_exercise: per_ex
+                .into_iter()
+                .map(|(k, a)| {
+                    let m = a.finish();
+                    (
+                        k,
+                        ExerciseResult {
+                            ape_m: m.ape_m,
+                            aje_m_per_frame3: m.aje_m_per_frame3,
+                            frames: m.frames,
+                        },
+                    )
+                })
+                .collect(),
+            median_step_us: crate::math::median(&mut times).unwrap_or(f64::NAN),
+        });
+    }
+    Ok(EvalReport {
+        split: split.name().to_string(),
+        dataset_fingerprint: ds.fingerprint.clone(),
+        methods: out,
+    })
+}
