@@ -56,6 +56,9 @@ pub struct EvalArgs {
     /// Soft-KNN density threshold.
     #[arg(long, default_value_t = 0.05)]
     pub theta: f64,
+    /// Soft-KNN neighbour space: root-relative (default) or absolute (the paper's).
+    #[arg(long, default_value = "root-relative")]
+    pub knn_frame: String,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
@@ -75,9 +78,15 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         .methods
         .unwrap_or_else(|| TRACKERS.iter().map(|s| s.to_string()).collect());
     let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
+    let frame = match a.knn_frame.as_str() {
+        "root-relative" => skelfix::refine::fusion::KnnFrame::RootRelative,
+        "absolute" => skelfix::refine::fusion::KnnFrame::Absolute,
+        other => bail!("--knn-frame {other:?}: expected root-relative or absolute"),
+    };
     let knn = SoftKnnConfig {
         k: a.k,
         theta: a.theta,
+        frame,
     };
     let bar = Progress::new("evaluating");
     let report = evaluate(&ds, &model, &fd, &ids, split, &knn, &mut |m, d, t| {

@@ -101,7 +101,10 @@ fn refiners() -> Vec<Box<dyn Refiner>> {
         .unwrap(),
     ));
     let (model, fusion) = small_model();
-    let knn = SoftKnnConfig { k: 30, theta: 0.05 };
+    let knn = SoftKnnConfig {
+        k: 30,
+        ..Default::default()
+    };
     for id in TRACKERS {
         v.push(fusion::build(id, &model, &fusion, &knn).unwrap());
     }

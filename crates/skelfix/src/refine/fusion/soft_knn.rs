@@ -21,12 +21,28 @@ use crate::skeleton::{PoseVector, POSE_DIM};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
-/// Soft-KNN settings. Defaults: the paper's K = 300, θ = 0.05.
+/// Where neighbours are compared.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KnnFrame {
+    /// The paper's: absolute 48-vectors.
+    Absolute,
+    /// Poses relative to their own root (SpineMid): keys `k_i - root(k_i)`, targets
+    /// `m_i - root(k_i)`; each neighbour is placed at the query's root before gating and
+    /// averaging. On UI-PRMD the sensor moved between exercises, so absolute neighbours come from
+    /// recordings at a similar place, not in a similar pose (measured: `sknn` APE 83 mm against
+    /// raw Kinect's 49.5 mm with `absolute`); the same reason as the pDRNN's pose encoding.
+    #[default]
+    RootRelative,
+}
+
+/// Soft-KNN settings. Defaults: the paper's K = 300, θ = 0.05; root-relative neighbours.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SoftKnnConfig {
     pub k: usize,
     pub theta: f64,
+    pub frame: KnnFrame,
 }
 
 impl Default for SoftKnnConfig {
@@ -34,6 +50,7 @@ impl Default for SoftKnnConfig {
         SoftKnnConfig {
             k: 300,
             theta: 0.05,
+            frame: KnnFrame::RootRelative,
         }
     }
 }
@@ -116,11 +133,15 @@ impl NeighbourIndex {
             qn += self.q[d] * self.q[d];
         }
         for (i, row) in self.keys.chunks_exact(POSE_DIM).enumerate() {
-            let mut dot = 0.0f32;
-            for (a, b) in row.iter().zip(&self.q) {
-                dot += a * b;
+            // Eight independent partial sums: float addition is not reassociated by the
+            // compiler, so one running sum would be a serial chain; this vectorises.
+            let mut acc = [0.0f32; 8];
+            for (ca, cb) in row.chunks_exact(8).zip(self.q.chunks_exact(8)) {
+                for l in 0..8 {
+                    acc[l] += ca[l] * cb[l];
+                }
             }
-            self.dist[i] = self.norms[i] - 2.0 * dot + qn;
+            self.dist[i] = self.norms[i] - 2.0 * acc.iter().sum::<f32>() + qn;
         }
         for (i, o) in self.order.iter_mut().enumerate() {
             *o = i as u32;
@@ -167,6 +188,15 @@ pub struct SoftKnn {
     pub gate: PoseVector,
     sums: PoseVector,
     counts: [u32; POSE_DIM],
+    q: PoseVector,
+}
+
+fn root_shifted(v: &PoseVector, root: &[f64; 3]) -> PoseVector {
+    let mut w = *v;
+    for k in 0..POSE_DIM {
+        w[k] -= root[k % 3];
+    }
+    w
 }
 
 /// Maximal velocity disagreement that passes `p(d) > θ` for the normalised Gaussian.
@@ -208,10 +238,22 @@ impl SoftKnn {
             sigma[d] = sigma2[d].sqrt();
             gate[d] = gate_distance(sigma[d], config.theta);
         }
+        // Root-relative: keys and targets relative to each key's own root (slot 0, SpineMid).
+        let rel = |v: &PoseVector, key: &PoseVector| match config.frame {
+            KnnFrame::Absolute => *v,
+            KnnFrame::RootRelative => root_shifted(v, &[key[0], key[1], key[2]]),
+        };
+        let keys_rel: Vec<PoseVector> = keys.iter().map(|k| rel(k, k)).collect();
+        let targets_rel: Vec<PoseVector> =
+            targets.iter().zip(keys).map(|(t, k)| rel(t, k)).collect();
         Ok(SoftKnn {
-            index: NeighbourIndex::new(keys)?,
-            keys: keys.iter().flat_map(|k| k.map(|v| v as f32)).collect(),
-            targets: targets.iter().flat_map(|k| k.map(|v| v as f32)).collect(),
+            index: NeighbourIndex::new(&keys_rel)?,
+            keys: keys_rel.iter().flat_map(|k| k.map(|v| v as f32)).collect(),
+            targets: targets_rel
+                .iter()
+                .flat_map(|k| k.map(|v| v as f32))
+                .collect(),
+            q: [0.0; POSE_DIM],
             config,
             sigma,
             gate,
@@ -232,15 +274,21 @@ impl SoftKnn {
         self.sums = [0.0; POSE_DIM];
         self.counts = [0; POSE_DIM];
         let k = self.config.k;
-        let nn = self.index.knn(query, k);
+        // The query's root places root-relative neighbours (zero shift when absolute).
+        let root = match self.config.frame {
+            KnnFrame::Absolute => [0.0; 3],
+            KnnFrame::RootRelative => [query[0], query[1], query[2]],
+        };
+        self.q = root_shifted(query, &root);
+        let nn = self.index.knn(&self.q, k);
         for &i in nn {
             let i = i as usize;
             let key = &self.keys[i * POSE_DIM..(i + 1) * POSE_DIM];
             let tgt = &self.targets[i * POSE_DIM..(i + 1) * POSE_DIM];
             for d in 0..POSE_DIM {
-                let v = key[d] as f64 - prev[d];
+                let v = key[d] as f64 + root[d % 3] - prev[d];
                 if (v - velocity[d]).abs() < self.gate[d] {
-                    self.sums[d] += tgt[d] as f64;
+                    self.sums[d] += tgt[d] as f64 + root[d % 3];
                     self.counts[d] += 1;
                 }
             }
@@ -304,6 +352,36 @@ mod tests {
         }
     }
 
+    /// Root-relative soft-KNN is translation-equivariant: moving the query and the previous
+    /// output by a vector moves the estimate by that vector (1e-6 m, f32 storage).
+    #[test]
+    fn root_relative_estimate_moves_with_the_query() {
+        let mut rng = Rng::new(5);
+        let keys = random_poses(200, &mut rng);
+        let targets: Vec<PoseVector> = keys.iter().map(|k| k.map(|v| v + 0.01)).collect();
+        let cfg = SoftKnnConfig {
+            k: 20,
+            ..Default::default()
+        };
+        let mut s = SoftKnn::new(cfg, &keys, &targets, &[1e-2; POSE_DIM]).unwrap();
+        let q = keys[3].map(|v| v + 0.001);
+        let (prev, vel) = (keys[3], [0.001; POSE_DIM]);
+        let (mut a, mut b) = ([0.0; POSE_DIM], [0.0; POSE_DIM]);
+        s.estimate(&q, &prev, &vel, &mut a);
+        let d = [1.5, -0.2, 0.7];
+        let shift = |v: &PoseVector| {
+            let mut w = *v;
+            for (k, x) in w.iter_mut().enumerate() {
+                *x += d[k % 3];
+            }
+            w
+        };
+        s.estimate(&shift(&q), &shift(&prev), &vel, &mut b);
+        for k in 0..POSE_DIM {
+            assert!((b[k] - a[k] - d[k % 3]).abs() < 1e-6, "component {k}");
+        }
+    }
+
     #[test]
     fn gate_is_where_the_density_crosses_theta() {
         let (s, th) = (0.01, 0.05);
@@ -324,7 +402,11 @@ mod tests {
         let ta = [10.0; POSE_DIM];
         let tb = [20.0; POSE_DIM];
         let mut s = SoftKnn::new(
-            SoftKnnConfig { k: 2, theta: 0.05 },
+            SoftKnnConfig {
+                k: 2,
+                theta: 0.05,
+                frame: KnnFrame::Absolute,
+            },
             &[a, b],
             &[ta, tb],
             &[0.01; POSE_DIM],
