@@ -39,6 +39,19 @@ pub fn from_relative(v: &PoseVector, frame: &mut Frame, state: TrackingState) {
     }
 }
 
+/// Frame-to-frame velocity `cur - prev` (m/frame), zero when there is no previous pose: the
+/// input of vDRNN, vDRNN+ and the raw-velocity ablations.
+pub fn velocity(cur: &PoseVector, prev: Option<&PoseVector>, out: &mut PoseVector) {
+    match prev {
+        Some(p) => {
+            for k in 0..POSE_DIM {
+                out[k] = cur[k] - p[k];
+            }
+        }
+        None => *out = [0.0; POSE_DIM],
+    }
+}
+
 /// Absolute positions of the 16 paper joints as one 48-vector (same order, metres).
 pub fn to_absolute_vector(frame: &Frame, out: &mut PoseVector) {
     for (slot, j) in PAPER_JOINTS.iter().enumerate() {

@@ -12,7 +12,7 @@ use super::encoding::Encoder;
 use super::model::TrainedNet;
 use super::runner::NetRunner;
 use crate::refine::Refiner;
-use crate::skeleton::relative::to_absolute_vector;
+use crate::skeleton::relative::{to_absolute_vector, velocity};
 use crate::skeleton::{from_relative, Frame, PoseVector, TrackingState, PAPER_JOINTS, POSE_DIM};
 use crate::Result;
 
@@ -153,14 +153,7 @@ impl Refiner for VdrnnRefiner {
     fn step(&mut self, frame: &Frame) -> Result<Frame> {
         let z = self.pdrnn.step(frame)?;
         to_absolute_vector(&z, &mut self.abs);
-        match &self.prev {
-            Some(p) => {
-                for ((v, a), q) in self.v.iter_mut().zip(&self.abs).zip(p) {
-                    *v = a - q;
-                }
-            }
-            None => self.v = [0.0; POSE_DIM],
-        }
+        velocity(&self.abs, self.prev.as_ref(), &mut self.v);
         self.vnet.push(&self.v, &mut self.vel);
         let mut out = z;
         if let Some(p) = &self.prev {

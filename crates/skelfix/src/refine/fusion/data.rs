@@ -11,7 +11,7 @@ use crate::dataset::{PairedDataset, PairedRep, Split};
 use crate::refine::drnn::model::{read_safetensors, write_safetensors};
 use crate::refine::drnn::{JointHold, Model, NetRunner, VdrnnRefiner};
 use crate::refine::Refiner;
-use crate::skeleton::relative::to_absolute_vector;
+use crate::skeleton::relative::{to_absolute_vector, velocity};
 use crate::skeleton::{PoseVector, PAPER_JOINTS, POSE_DIM};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -88,11 +88,7 @@ impl Sources {
             to_absolute_vector(self.hold.apply(f), &mut raw);
             let x = *self.kf.state();
             let mut vp_in = [0.0; POSE_DIM];
-            if let Some(px) = prev_x {
-                for k in 0..POSE_DIM {
-                    vp_in[k] = x[k] - px[k];
-                }
-            }
+            velocity(&x, prev_x.as_ref(), &mut vp_in);
             let mut v_plus = [0.0; POSE_DIM];
             self.vplus.push(&vp_in, &mut v_plus);
             prev_x = Some(x);

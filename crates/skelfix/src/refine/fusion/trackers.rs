@@ -17,7 +17,7 @@ use super::kalman::{set_pose, DiagonalKalman, KalmanFusion};
 use super::soft_knn::{SoftKnn, SoftKnnConfig};
 use crate::refine::drnn::{JointHold, Model, NetRunner, PdrnnRefiner, VdrnnRefiner};
 use crate::refine::{PassThrough, Refiner};
-use crate::skeleton::relative::to_absolute_vector;
+use crate::skeleton::relative::{to_absolute_vector, velocity};
 use crate::skeleton::{Frame, PoseVector, POSE_DIM};
 use crate::{Error, Result};
 
@@ -161,12 +161,7 @@ impl Refiner for SknnTracker {
             *self.nets.pdrnn_pose()
         };
         match self.variant {
-            Variant::RawGate => {
-                let prev = self.prev_raw.unwrap_or(self.raw);
-                for k in 0..POSE_DIM {
-                    self.gate[k] = self.raw[k] - prev[k];
-                }
-            }
+            Variant::RawGate => velocity(&self.raw, self.prev_raw.as_ref(), &mut self.gate),
             _ => self.gate = *self.nets.velocity(),
         }
         match self.prev_out {
@@ -214,14 +209,7 @@ impl Refiner for SknnKfTracker {
         let mut f = self.kf.step(frame)?;
         let x = *self.kf.state();
         // v+_t = x_t - x_{t-1} (0 at the start) through vDRNN+.
-        match self.prev_x {
-            Some(px) => {
-                for k in 0..POSE_DIM {
-                    self.vin[k] = x[k] - px[k];
-                }
-            }
-            None => self.vin = [0.0; POSE_DIM],
-        }
+        velocity(&x, self.prev_x.as_ref(), &mut self.vin);
         self.vplus.push(&self.vin, &mut self.vplus_out);
         if self.prev_x.is_none() {
             self.out = x; // ẑ+_0 = x_0
@@ -260,10 +248,7 @@ impl Refiner for KfRawControl {
         let mut f = self.pdrnn.step(frame)?;
         to_absolute_vector(&f, &mut self.z);
         to_absolute_vector(self.hold.apply(frame), &mut self.raw);
-        let prev = self.prev_raw.unwrap_or(self.raw);
-        for k in 0..POSE_DIM {
-            self.control[k] = self.raw[k] - prev[k];
-        }
+        velocity(&self.raw, self.prev_raw.as_ref(), &mut self.control);
         self.prev_raw = Some(self.raw);
         let x = self.filter.step(&self.z, &self.control);
         set_pose(&mut f, x);
