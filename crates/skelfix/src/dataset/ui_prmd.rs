@@ -337,7 +337,7 @@ fn spatial_cost(
     }
 }
 
-fn fit_recording(reps: &[(Sequence, Sequence, TimeMap)]) -> Result<RigidTransform> {
+fn fit_recording(reps: &[(&Sequence, &Sequence, TimeMap)]) -> Result<RigidTransform> {
     let mut src = Vec::new();
     let mut dst = Vec::new();
     for (k, v, map) in reps {
@@ -378,10 +378,10 @@ fn align_hypothesis(
         .collect();
     let mut transform = RigidTransform::default();
     for _round in 0..3 {
-        let usable: Vec<(Sequence, Sequence, TimeMap)> = maps
+        let usable: Vec<(&Sequence, &Sequence, TimeMap)> = maps
             .iter()
             .zip(kinect.iter().zip(vicon))
-            .filter_map(|(m, (k, v))| m.map(|m| (k.clone(), v.clone(), m)))
+            .filter_map(|(m, (k, v))| m.map(|m| (k, v, m)))
             .collect();
         if usable.is_empty() {
             return None;

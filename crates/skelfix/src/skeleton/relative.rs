@@ -39,6 +39,14 @@ pub fn from_relative(v: &PoseVector, frame: &mut Frame, state: TrackingState) {
     }
 }
 
+/// Inverse of [`to_absolute_vector`]: writes the 16 joints' positions from an absolute
+/// 48-vector (states are left as they were).
+pub fn from_absolute_vector(v: &PoseVector, frame: &mut Frame) {
+    for (slot, j) in PAPER_JOINTS.iter().enumerate() {
+        frame.positions[j.index()] = Vec3::new(v[3 * slot], v[3 * slot + 1], v[3 * slot + 2]);
+    }
+}
+
 /// Frame-to-frame velocity `cur - prev` (m/frame), zero when there is no previous pose: the
 /// input of vDRNN, vDRNN+ and the raw-velocity ablations.
 pub fn velocity(cur: &PoseVector, prev: Option<&PoseVector>, out: &mut PoseVector) {

@@ -8,7 +8,7 @@
 //! samples bracket that time within `max_gap` seconds.
 
 use super::frame::{Frame, Sequence, TrackingState};
-use super::joints::{JointId, N_JOINTS};
+use super::joints::JointId;
 use crate::math::Vec3;
 use crate::{Error, Result};
 
@@ -199,11 +199,6 @@ pub fn interpolate_frame(seq: &Sequence, t: f64, max_gap: f64) -> Frame {
         }
     }
     f
-}
-
-/// Number of joints in the canonical body (re-exported for callers that size buffers).
-pub const fn n_joints() -> usize {
-    N_JOINTS
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use super::encoding::Encoder;
 use super::model::TrainedNet;
 use super::runner::NetRunner;
 use crate::refine::Refiner;
-use crate::skeleton::relative::{to_absolute_vector, velocity};
+use crate::skeleton::relative::{from_absolute_vector, to_absolute_vector, velocity};
 use crate::skeleton::{from_relative, Frame, PoseVector, TrackingState, PAPER_JOINTS, POSE_DIM};
 use crate::Result;
 
@@ -75,11 +75,6 @@ impl PdrnnRefiner {
             out: [0.0; POSE_DIM],
         })
     }
-
-    /// The refined frame's 16 joints as absolute positions (48, PAPER_JOINTS order).
-    pub fn absolute(frame: &Frame, out: &mut PoseVector) {
-        to_absolute_vector(frame, out);
-    }
 }
 
 impl Refiner for PdrnnRefiner {
@@ -118,6 +113,7 @@ pub struct VdrnnRefiner {
     abs: PoseVector,
     v: PoseVector,
     vel: PoseVector,
+    implied: PoseVector,
 }
 
 impl VdrnnRefiner {
@@ -129,6 +125,7 @@ impl VdrnnRefiner {
             abs: [0.0; POSE_DIM],
             v: [0.0; POSE_DIM],
             vel: [0.0; POSE_DIM],
+            implied: [0.0; POSE_DIM],
         })
     }
     /// `v~_t` of the last step (m/frame, 48, PAPER_JOINTS order).
@@ -157,14 +154,11 @@ impl Refiner for VdrnnRefiner {
         self.vnet.push(&self.v, &mut self.vel);
         let mut out = z;
         if let Some(p) = &self.prev {
-            for (slot, j) in PAPER_JOINTS.iter().enumerate() {
-                let q = crate::Vec3::new(
-                    p[3 * slot] + self.vel[3 * slot],
-                    p[3 * slot + 1] + self.vel[3 * slot + 1],
-                    p[3 * slot + 2] + self.vel[3 * slot + 2],
-                );
-                out.positions[j.index()] = q;
+            // The pose the refined velocity implies: z~_{t-1} + v~_t.
+            for k in 0..POSE_DIM {
+                self.implied[k] = p[k] + self.vel[k];
             }
+            from_absolute_vector(&self.implied, &mut out);
         }
         self.prev = Some(self.abs);
         Ok(out)

@@ -10,9 +10,9 @@
 use crate::dataset::PairedRep;
 use crate::refine::drnn::{TrainedNet, VdrnnRefiner};
 use crate::refine::Refiner;
-use crate::skeleton::relative::to_absolute_vector;
+use crate::skeleton::relative::{from_absolute_vector, to_absolute_vector};
 use crate::skeleton::{Frame, PoseVector, PAPER_JOINTS, POSE_DIM};
-use crate::{Error, Result, Vec3};
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// Diagonal noise variances (m^2 and (m/frame)^2), PAPER_JOINTS order, x y z per joint.
@@ -171,13 +171,6 @@ impl KalmanFusion {
     }
 }
 
-/// Writes an absolute 48-vector into the 16 joints of `frame`.
-pub fn set_pose(frame: &mut Frame, v: &PoseVector) {
-    for (slot, j) in PAPER_JOINTS.iter().enumerate() {
-        frame.positions[j.index()] = Vec3::new(v[3 * slot], v[3 * slot + 1], v[3 * slot + 2]);
-    }
-}
-
 impl Refiner for KalmanFusion {
     fn name(&self) -> &str {
         "kf"
@@ -191,7 +184,7 @@ impl Refiner for KalmanFusion {
         let x = self
             .filter
             .step(self.nets.pdrnn_pose(), self.nets.velocity());
-        set_pose(&mut out, x);
+        from_absolute_vector(x, &mut out);
         Ok(out)
     }
 }

@@ -13,11 +13,11 @@
 //! | `kf-pdrnn` | Kalman with the raw velocity as control, Q fitted from it (NOTES.md) |
 
 use super::data::FusionData;
-use super::kalman::{set_pose, DiagonalKalman, KalmanFusion};
+use super::kalman::{DiagonalKalman, KalmanFusion};
 use super::soft_knn::{SoftKnn, SoftKnnConfig};
 use crate::refine::drnn::{JointHold, Model, NetRunner, PdrnnRefiner, VdrnnRefiner};
 use crate::refine::{PassThrough, Refiner};
-use crate::skeleton::relative::{to_absolute_vector, velocity};
+use crate::skeleton::relative::{from_absolute_vector, to_absolute_vector, velocity};
 use crate::skeleton::{Frame, PoseVector, POSE_DIM};
 use crate::{Error, Result};
 
@@ -180,7 +180,7 @@ impl Refiner for SknnTracker {
         self.prev_out = Some(self.out);
         self.prev_query = self.query;
         self.prev_raw = Some(self.raw);
-        set_pose(&mut f, &self.out);
+        from_absolute_vector(&self.out, &mut f);
         Ok(f)
     }
 }
@@ -219,7 +219,7 @@ impl Refiner for SknnKfTracker {
         }
         self.prev_x = Some(x);
         self.prev_out = self.out;
-        set_pose(&mut f, &self.out);
+        from_absolute_vector(&self.out, &mut f);
         Ok(f)
     }
 }
@@ -251,7 +251,7 @@ impl Refiner for KfRawControl {
         velocity(&self.raw, self.prev_raw.as_ref(), &mut self.control);
         self.prev_raw = Some(self.raw);
         let x = self.filter.step(&self.z, &self.control);
-        set_pose(&mut f, x);
+        from_absolute_vector(x, &mut f);
         Ok(f)
     }
 }
