@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
 use skelfix::refine::drnn::{Model, NetworkConfig, PdrnnRefiner, TrainedNet, VdrnnRefiner};
+use skelfix::refine::fusion::{self, SoftKnnConfig, TRACKERS};
 use skelfix::refine::Refiner;
 use skelfix::rng::Rng;
 use skelfix::skeleton::{Frame, TrackingState, PAPER_JOINTS};
@@ -103,6 +104,30 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "| vdrnn (pdrnn + vdrnn) | {} + {} | {m:.1} | {p:.1} |",
         pnet.window, vnet.window
     );
+    // Every tracker, on real test-split frames: the soft-KNN search prunes with the previous
+    // frame's neighbours, so its speed depends on real motion, not random poses.
+    if let (Some(m), Some(d)) = (&a.model, &a.dataset) {
+        let ds = dataset::load(d).with_context(|| format!("loading {}", d.display()))?;
+        let model = Model::load(m)?;
+        let fd = crate::eval::fusion_data(m, &model, Some(&ds))?;
+        let test: Vec<Frame> = ds
+            .split(Split::Test)
+            .flat_map(|r| r.kinect.frames.iter().copied())
+            .take(a.frames)
+            .collect();
+        println!(
+            "\nper-frame latency of every tracker, one thread ({} test frames, K-NN over {} training poses)",
+            test.len(),
+            fd.targets.len()
+        );
+        println!("| tracker | median (us) | p99 (us) |");
+        println!("|---|---|---|");
+        for id in TRACKERS {
+            let mut t = fusion::build(id, &model, &fd, &SoftKnnConfig::default())?;
+            let (m, p) = latency(t.as_mut(), &test)?;
+            println!("| {id} | {m:.1} | {p:.1} |");
+        }
+    }
     if a.latency_only {
         return Ok(());
     }

@@ -59,6 +59,15 @@ pub struct EvalArgs {
     /// Soft-KNN neighbour space: root-relative (default) or absolute (the paper's).
     #[arg(long, default_value = "root-relative")]
     pub knn_frame: String,
+    /// Soft-KNN combination: mean (Eq. 5 as written) or density (weighted by the gate's density).
+    #[arg(long, default_value = "mean")]
+    pub knn_weighting: String,
+    /// Soft-KNN neighbour contribution: correction (default) or pose (Eq. 5 as written).
+    #[arg(long, default_value = "correction")]
+    pub knn_target: String,
+    /// Soft-KNN offset smoothing gain in (0, 1]; 1 = none.
+    #[arg(long, default_value_t = 0.1)]
+    pub knn_smoothing: f64,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
@@ -83,10 +92,23 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         "absolute" => skelfix::refine::fusion::KnnFrame::Absolute,
         other => bail!("--knn-frame {other:?}: expected root-relative or absolute"),
     };
+    let weighting = match a.knn_weighting.as_str() {
+        "mean" => fusion::KnnWeighting::Mean,
+        "density" => fusion::KnnWeighting::Density,
+        other => bail!("--knn-weighting {other:?}: expected mean or density"),
+    };
+    let target = match a.knn_target.as_str() {
+        "correction" => fusion::KnnTarget::Correction,
+        "pose" => fusion::KnnTarget::Pose,
+        other => bail!("--knn-target {other:?}: expected correction or pose"),
+    };
     let knn = SoftKnnConfig {
         k: a.k,
         theta: a.theta,
         frame,
+        weighting,
+        target,
+        smoothing: a.knn_smoothing,
     };
     let bar = Progress::new("evaluating");
     let report = evaluate(&ds, &model, &fd, &ids, split, &knn, &mut |m, d, t| {

@@ -200,21 +200,36 @@ impl Mul for Mat3 {
 
 /// Eigen-decomposition of a symmetric 4x4 matrix by cyclic Jacobi rotations.
 /// Returns (eigenvalues, eigenvectors as columns). Used by Horn's absolute-orientation method.
-pub fn symmetric_eigen4(mut a: [[f64; 4]; 4]) -> ([f64; 4], [[f64; 4]; 4]) {
+pub fn symmetric_eigen4(a: [[f64; 4]; 4]) -> ([f64; 4], [[f64; 4]; 4]) {
+    let (vals, vecs) = symmetric_eigen(a.iter().map(|r| r.to_vec()).collect());
     let mut v = [[0.0; 4]; 4];
+    for (i, row) in v.iter_mut().enumerate() {
+        row.copy_from_slice(&vecs[i]);
+    }
+    ([vals[0], vals[1], vals[2], vals[3]], v)
+}
+
+/// Eigen-decomposition of a symmetric n x n matrix (rows) by cyclic Jacobi rotations, which
+/// converge quadratically and stay accurate for the small matrices used here (n <= 48).
+/// Returns (eigenvalues, eigenvectors as columns: `vecs[row][k]` is component `row` of the
+/// k-th eigenvector), unsorted.
+pub fn symmetric_eigen(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let n = a.len();
+    let mut v = vec![vec![0.0; n]; n];
     for (i, row) in v.iter_mut().enumerate() {
         row[i] = 1.0;
     }
+    let scale: f64 = a.iter().flatten().map(|x| x * x).sum::<f64>().max(1e-300);
     for _sweep in 0..64 {
-        let off: f64 = (0..4)
-            .flat_map(|i| (0..4).filter(move |&j| j != i).map(move |j| (i, j)))
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
             .map(|(i, j)| a[i][j] * a[i][j])
             .sum();
-        if off < 1e-30 {
+        if off < 1e-30 * scale {
             break;
         }
-        for p in 0..4 {
-            for q in (p + 1)..4 {
+        for p in 0..n {
+            for q in (p + 1)..n {
                 if a[p][q].abs() < 1e-300 {
                     continue;
                 }
@@ -228,21 +243,20 @@ pub fn symmetric_eigen4(mut a: [[f64; 4]; 4]) -> ([f64; 4], [[f64; 4]; 4]) {
                     row[p] = c * akp - s * akq;
                     row[q] = s * akp + c * akq;
                 }
-                let (rp, rq) = (a[p], a[q]);
-                for k in 0..4 {
-                    a[p][k] = c * rp[k] - s * rq[k];
-                    a[q][k] = s * rp[k] + c * rq[k];
+                for k in 0..n {
+                    let (rp, rq) = (a[p][k], a[q][k]);
+                    a[p][k] = c * rp - s * rq;
+                    a[q][k] = s * rp + c * rq;
                 }
                 for row in v.iter_mut() {
-                    let vkp = row[p];
-                    let vkq = row[q];
+                    let (vkp, vkq) = (row[p], row[q]);
                     row[p] = c * vkp - s * vkq;
                     row[q] = s * vkp + c * vkq;
                 }
             }
         }
     }
-    ([a[0][0], a[1][1], a[2][2], a[3][3]], v)
+    ((0..n).map(|i| a[i][i]).collect(), v)
 }
 
 /// Median of a slice (NaNs must be filtered by the caller); `None` when empty.

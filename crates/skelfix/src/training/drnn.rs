@@ -138,8 +138,11 @@ pub struct TrainConfig {
 impl TrainConfig {
     /// `paper`: 3 x 256 ReLU, recurrence at the middle layer, full-batch L-BFGS (the paper's
     /// method), early stopping on validation, and a wall-clock budget per network (pDRNN 800 s,
-    /// vDRNN and vDRNN+ 450 s each) so the three train within 30 minutes on 2 cores; the
-    /// iterations reached are in the model's training curves. `fast`: the same networks trained with minibatch
+    /// vDRNN and vDRNN+ 1500 s each: about an hour on 2 cores). A vDRNN window is 20 frames
+    /// against the pDRNN's 7, so one L-BFGS iteration costs about 29 s against 11 s; with 450 s
+    /// the vDRNN stopped after 17 iterations at validation loss 0.396 (Adam's 3 epochs reach
+    /// 0.172) and the Kalman fusion it drives kept most of the jerk. The iterations reached are
+    /// in the model's training curves. `fast`: the same networks trained with minibatch
     /// Adam for a few epochs (minutes, not the paper's method).
     pub fn preset(name: &str) -> Result<TrainConfig> {
         let net = NetworkConfig::default();
@@ -176,8 +179,8 @@ impl TrainConfig {
         Ok(TrainConfig {
             preset: name.to_string(),
             pdrnn: mk(7, p_opt, 1, budget(800.0)),
-            vdrnn: mk(20, v_opt.clone(), 2, budget(450.0)),
-            vdrnnplus: mk(20, v_opt, 3, budget(450.0)),
+            vdrnn: mk(20, v_opt.clone(), 2, budget(1500.0)),
+            vdrnnplus: mk(20, v_opt, 3, budget(1500.0)),
             augment: AugmentConfig::default(),
             threads: 0,
             chunk: 1024,

@@ -8,5 +8,5 @@ pub mod trackers;
 
 pub use data::FusionData;
 pub use kalman::{DiagonalKalman, KalmanFusion, KalmanParams};
-pub use soft_knn::{KnnFrame, NeighbourIndex, SoftKnn, SoftKnnConfig};
+pub use soft_knn::{KnnFrame, KnnTarget, KnnWeighting, NeighbourIndex, SoftKnn, SoftKnnConfig};
 pub use trackers::{build, TRACKERS};

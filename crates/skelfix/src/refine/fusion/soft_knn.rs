@@ -36,13 +36,56 @@ pub enum KnnFrame {
     RootRelative,
 }
 
-/// Soft-KNN settings. Defaults: the paper's K = 300, θ = 0.05; root-relative neighbours.
+/// How the kept neighbours of one component are combined.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KnnWeighting {
+    /// Eq. 5 as written: the plain mean of the kept neighbours' targets; the query's own value
+    /// when none is kept.
+    #[default]
+    Mean,
+    /// Each kept neighbour weighted by its gating density `p_j`, and the query itself counted
+    /// as one more neighbour at density θ, the gate's own level. The estimate is then a
+    /// continuous function of the neighbours' velocities: a neighbour crossing the gate enters
+    /// with the smallest weight instead of a full share, and "no neighbour kept" blends into
+    /// the query instead of switching to it.
+    Density,
+}
+
+/// What a kept neighbour contributes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KnnTarget {
+    /// Eq. 5 as written: its mocap pose `m_i`.
+    Pose,
+    /// Its correction `m_i - k_i`, added to the query: `ẑ_t^j = q_t^j + mean(m_i^j - k_i^j)`.
+    /// UI-PRMD's test subjects are not in the training set, so a neighbour's mocap pose carries
+    /// another person's body (measured, fast model: `sknnkf` bone-length CV 0.057 against the
+    /// Kalman input's 0.032, APE 47 mm against 32 mm); its correction carries only how the
+    /// tracker erred in that pose. The same reason as the pDRNN's `correction` encoding.
+    #[default]
+    Correction,
+}
+
+/// Soft-KNN settings. Defaults: the paper's K = 300, θ = 0.05; root-relative neighbours; the
+/// paper's plain mean.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SoftKnnConfig {
     pub k: usize,
     pub theta: f64,
     pub frame: KnnFrame,
+    pub weighting: KnnWeighting,
+    pub target: KnnTarget,
+    /// Gain α of a first-order recursion on the estimate's offset from the query,
+    /// `c̄_t = c̄_{t-1} + α (c_t - c̄_{t-1})` with `c_t = ẑ_t - q_t`; 1 = none (Eq. 5 as written).
+    /// Each frame's neighbours are a fresh sample from other people, so `c_t` carries sampling
+    /// noise that the third difference of the jerk metric multiplies; the offset itself changes
+    /// with the pose, slowly. Default 0.1 (a 10-frame time constant), chosen on the validation
+    /// split (fast model, `sknnkf` APE mm / AJE m/frame^3: α = 1 32.1 / 0.00580, 0.3 31.9 /
+    /// 0.00207, 0.1 31.8 / 0.00188, 0.03 31.7 / 0.00185; `skelfix eval --split valid
+    /// --knn-smoothing A`).
+    pub smoothing: f64,
 }
 
 impl Default for SoftKnnConfig {
@@ -51,6 +94,9 @@ impl Default for SoftKnnConfig {
             k: 300,
             theta: 0.05,
             frame: KnnFrame::RootRelative,
+            weighting: KnnWeighting::Mean,
+            target: KnnTarget::Correction,
+            smoothing: 0.1,
         }
     }
 }
@@ -59,6 +105,13 @@ impl SoftKnnConfig {
     pub fn validate(&self) -> Result<()> {
         if self.k == 0 {
             return Err(Error::config("k", self.k, "needs at least one neighbour"));
+        }
+        if !(self.smoothing > 0.0 && self.smoothing <= 1.0) {
+            return Err(Error::config(
+                "smoothing",
+                self.smoothing,
+                "the offset gain must be in (0, 1]",
+            ));
         }
         if !(self.theta.is_finite() && self.theta > 0.0) {
             return Err(Error::config(
@@ -71,16 +124,47 @@ impl SoftKnnConfig {
     }
 }
 
-/// Exact K-nearest-neighbour search over fixed keys.
+/// Principal components kept for the lower bound (a multiple of 8 lanes).
+const PROJ: usize = 8;
+
+/// Exact K-nearest-neighbour search over fixed keys, pruned by a lower bound.
+///
+/// Keys are centred and projected on their first [`PROJ`] principal axes P. For any query q and
+/// key x, `|q - x|^2 = |P(q - x)|^2 + |(I - P)(q - x)|^2 >= |Pq - Px|^2 + (|(I-P)q| - |(I-P)x|)^2`
+/// (the reverse triangle inequality on the residual), a bound in 9 numbers instead of 48. An
+/// upper bound τ on the K-th distance comes from any K keys: the previous query's neighbours,
+/// which for a tracked skeleton are almost this frame's. Only keys whose bound is below τ get an
+/// exact distance; every true neighbour is among them, so the result is the exact K nearest
+/// (tested against a linear scan). Poses are strongly correlated (limbs move together), so
+/// the first 8 axes hold most of the variance and the bound prunes most keys.
 #[derive(Clone, Debug)]
 pub struct NeighbourIndex {
     n: usize,
     mean: [f32; POSE_DIM],
     keys: Vec<f32>,
-    norms: Vec<f32>,
-    dist: Vec<f32>,
-    order: Vec<u32>,
+    /// Principal axes, `PROJ` rows of `POSE_DIM`.
+    axes: Vec<[f32; POSE_DIM]>,
+    /// Per key: its `PROJ` coordinates on the axes.
+    proj: Vec<[f32; PROJ]>,
+    /// Per key: the norm of what the axes miss.
+    resid: Vec<f32>,
+    /// The last answer (any K keys bound the next K-th distance).
+    last: Vec<u32>,
+    cand: Vec<(f32, u32)>,
     q: [f32; POSE_DIM],
+}
+
+fn sq_dist(a: &[f32], b: &[f32]) -> f32 {
+    // Eight independent partial sums: float addition is not reassociated by the compiler, so
+    // one running sum would be a serial chain; this vectorises.
+    let mut acc = [0.0f32; 8];
+    for (ca, cb) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
+        for l in 0..8 {
+            let d = ca[l] - cb[l];
+            acc[l] += d * d;
+        }
+    }
+    acc.iter().sum()
 }
 
 impl NeighbourIndex {
@@ -95,26 +179,63 @@ impl NeighbourIndex {
                 mean[d] += k[d] / n as f64;
             }
         }
-        let mut flat = Vec::with_capacity(n * POSE_DIM);
-        let mut norms = Vec::with_capacity(n);
+        let mut cov = vec![vec![0.0f64; POSE_DIM]; POSE_DIM];
         for k in keys {
-            let mut s = 0.0f32;
-            for d in 0..POSE_DIM {
-                let v = (k[d] - mean[d]) as f32;
-                flat.push(v);
-                s += v * v;
+            for a in 0..POSE_DIM {
+                let da = k[a] - mean[a];
+                for b in a..POSE_DIM {
+                    cov[a][b] += da * (k[b] - mean[b]);
+                }
             }
-            norms.push(s);
         }
-        Ok(NeighbourIndex {
+        for a in 0..POSE_DIM {
+            for b in 0..a {
+                cov[a][b] = cov[b][a];
+            }
+        }
+        let (vals, vecs) = crate::math::symmetric_eigen(cov);
+        let mut order: Vec<usize> = (0..POSE_DIM).collect();
+        order.sort_by(|a, b| vals[*b].total_cmp(&vals[*a]));
+        let axes: Vec<[f32; POSE_DIM]> = order[..PROJ]
+            .iter()
+            .map(|&c| std::array::from_fn(|d| vecs[d][c] as f32))
+            .collect();
+        let mut flat = Vec::with_capacity(n * POSE_DIM);
+        for k in keys {
+            for d in 0..POSE_DIM {
+                flat.push((k[d] - mean[d]) as f32);
+            }
+        }
+        let mut index = NeighbourIndex {
             n,
             mean: mean.map(|m| m as f32),
-            keys: flat,
-            norms,
-            dist: vec![0.0; n],
-            order: (0..n as u32).collect(),
+            keys: Vec::new(),
+            axes,
+            proj: Vec::with_capacity(n),
+            resid: Vec::with_capacity(n),
+            last: Vec::new(),
+            cand: Vec::with_capacity(n),
             q: [0.0; POSE_DIM],
-        })
+        };
+        for row in flat.chunks_exact(POSE_DIM) {
+            let (p, r) = index.project(row);
+            index.proj.push(p);
+            index.resid.push(r);
+        }
+        index.keys = flat;
+        Ok(index)
+    }
+
+    /// Coordinates on the axes and the residual norm of a centred vector.
+    fn project(&self, x: &[f32]) -> ([f32; PROJ], f32) {
+        let mut p = [0.0f32; PROJ];
+        let mut pn = 0.0f64;
+        for (c, axis) in self.axes.iter().enumerate() {
+            p[c] = axis.iter().zip(x).map(|(a, v)| a * v).sum();
+            pn += (p[c] as f64).powi(2);
+        }
+        let xn: f64 = x.iter().map(|v| (*v as f64).powi(2)).sum();
+        (p, (xn - pn).max(0.0).sqrt() as f32)
     }
 
     pub fn len(&self) -> usize {
@@ -127,32 +248,58 @@ impl NeighbourIndex {
     /// Indices of the `k` nearest keys to `query` (unordered); valid until the next call.
     pub fn knn(&mut self, query: &PoseVector, k: usize) -> &[u32] {
         let k = k.min(self.n);
-        let mut qn = 0.0f32;
         for d in 0..POSE_DIM {
             self.q[d] = query[d] as f32 - self.mean[d];
-            qn += self.q[d] * self.q[d];
         }
-        for (i, row) in self.keys.chunks_exact(POSE_DIM).enumerate() {
-            // Eight independent partial sums: float addition is not reassociated by the
-            // compiler, so one running sum would be a serial chain; this vectorises.
-            let mut acc = [0.0f32; 8];
-            for (ca, cb) in row.chunks_exact(8).zip(self.q.chunks_exact(8)) {
-                for l in 0..8 {
-                    acc[l] += ca[l] * cb[l];
+        let q = self.q;
+        let row = |i: u32| &self.keys[i as usize * POSE_DIM..(i as usize + 1) * POSE_DIM];
+        // τ: the largest distance to the previous answer's keys (infinite at the start).
+        let mut tau = f32::INFINITY;
+        if self.last.len() == k {
+            tau = self
+                .last
+                .iter()
+                .map(|&i| sq_dist(row(i), &q))
+                .fold(0.0, f32::max);
+            // The bound and the distance round differently in f32: widen τ by far more
+            // than their rounding (1e-4 relative) so no true neighbour is pruned by it.
+            tau = tau * (1.0 + 1e-4) + 1e-7;
+        }
+        let (qp, qr) = self.project(&q);
+        loop {
+            self.cand.clear();
+            for (i, (p, r)) in self.proj.iter().zip(&self.resid).enumerate() {
+                let mut acc = [0.0f32; PROJ];
+                for l in 0..PROJ {
+                    let d = p[l] - qp[l];
+                    acc[l] = d * d;
+                }
+                let dr = r - qr;
+                let lb = acc.iter().sum::<f32>() + dr * dr;
+                if lb <= tau {
+                    self.cand.push((lb, i as u32));
                 }
             }
-            self.dist[i] = self.norms[i] - 2.0 * acc.iter().sum::<f32>() + qn;
+            // Fewer than K survivors can only come from rounding: search everything.
+            if self.cand.len() >= k || tau.is_infinite() {
+                break;
+            }
+            tau = f32::INFINITY;
         }
-        for (i, o) in self.order.iter_mut().enumerate() {
-            *o = i as u32;
+        // Exact distances for the survivors, then the K smallest.
+        for c in self.cand.iter_mut() {
+            c.0 = sq_dist(
+                &self.keys[c.1 as usize * POSE_DIM..(c.1 as usize + 1) * POSE_DIM],
+                &q,
+            );
         }
-        if k < self.n {
-            let dist = &self.dist;
-            self.order.select_nth_unstable_by(k - 1, |a, b| {
-                dist[*a as usize].total_cmp(&dist[*b as usize])
-            });
+        if k < self.cand.len() {
+            self.cand
+                .select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
         }
-        &self.order[..k]
+        self.last.clear();
+        self.last.extend(self.cand.iter().take(k).map(|c| c.1));
+        &self.last
     }
 }
 
@@ -186,9 +333,14 @@ pub struct SoftKnn {
     pub sigma: PoseVector,
     /// Largest |v_i - u| that passes the density threshold, per component.
     pub gate: PoseVector,
+    /// `θ / peak density` per component: the query's weight, and the smallest kept
+    /// neighbour's, under [`KnnWeighting::Density`].
+    floor: PoseVector,
     sums: PoseVector,
-    counts: [u32; POSE_DIM],
+    weights: PoseVector,
     q: PoseVector,
+    /// The smoothed offset `c̄_{t-1}`, `None` before the first estimate.
+    offset: Option<PoseVector>,
 }
 
 fn root_shifted(v: &PoseVector, root: &[f64; 3]) -> PoseVector {
@@ -227,6 +379,7 @@ impl SoftKnn {
         }
         let mut sigma = [0.0; POSE_DIM];
         let mut gate = [0.0; POSE_DIM];
+        let mut floor = [0.0; POSE_DIM];
         for d in 0..POSE_DIM {
             if !(sigma2[d].is_finite() && sigma2[d] > 0.0) {
                 return Err(Error::config(
@@ -237,6 +390,7 @@ impl SoftKnn {
             }
             sigma[d] = sigma2[d].sqrt();
             gate[d] = gate_distance(sigma[d], config.theta);
+            floor[d] = config.theta * sigma[d] * (2.0 * std::f64::consts::PI).sqrt();
         }
         // Root-relative: keys and targets relative to each key's own root (slot 0, SpineMid).
         let rel = |v: &PoseVector, key: &PoseVector| match config.frame {
@@ -257,9 +411,16 @@ impl SoftKnn {
             config,
             sigma,
             gate,
+            floor,
             sums: [0.0; POSE_DIM],
-            counts: [0; POSE_DIM],
+            weights: [0.0; POSE_DIM],
+            offset: None,
         })
+    }
+
+    /// Forgets the smoothed offset (a new sequence).
+    pub fn reset(&mut self) {
+        self.offset = None;
     }
 
     /// Eq. 4-5 for one frame: `query` (q_t), `prev` (ẑ_{t-1} or the naive variant's
@@ -272,8 +433,10 @@ impl SoftKnn {
         out: &mut PoseVector,
     ) {
         self.sums = [0.0; POSE_DIM];
-        self.counts = [0; POSE_DIM];
+        self.weights = [0.0; POSE_DIM];
         let k = self.config.k;
+        let density = self.config.weighting == KnnWeighting::Density;
+        let correction = self.config.target == KnnTarget::Correction;
         // The query's root places root-relative neighbours (zero shift when absolute).
         let root = match self.config.frame {
             KnnFrame::Absolute => [0.0; 3],
@@ -287,18 +450,46 @@ impl SoftKnn {
             let tgt = &self.targets[i * POSE_DIM..(i + 1) * POSE_DIM];
             for d in 0..POSE_DIM {
                 let v = key[d] as f64 + root[d % 3] - prev[d];
-                if (v - velocity[d]).abs() < self.gate[d] {
-                    self.sums[d] += tgt[d] as f64 + root[d % 3];
-                    self.counts[d] += 1;
+                let e = v - velocity[d];
+                if e.abs() < self.gate[d] {
+                    // Relative density p_j(e) / p_j(0); it exceeds `floor` inside the gate.
+                    let w = if density {
+                        (-0.5 * e * e / (self.sigma[d] * self.sigma[d])).exp()
+                    } else {
+                        1.0
+                    };
+                    let t = if correction {
+                        self.q[d] + (tgt[d] - key[d]) as f64 + root[d % 3]
+                    } else {
+                        tgt[d] as f64 + root[d % 3]
+                    };
+                    self.sums[d] += w * t;
+                    self.weights[d] += w;
                 }
             }
         }
         for d in 0..POSE_DIM {
-            out[d] = if self.counts[d] > 0 {
-                self.sums[d] / self.counts[d] as f64
+            out[d] = if density {
+                (self.sums[d] + self.floor[d] * query[d]) / (self.weights[d] + self.floor[d])
+            } else if self.weights[d] > 0.0 {
+                self.sums[d] / self.weights[d]
             } else {
                 query[d]
             };
+        }
+        let a = self.config.smoothing;
+        if a < 1.0 {
+            let c = self.offset.get_or_insert_with(|| {
+                let mut c = [0.0; POSE_DIM];
+                for d in 0..POSE_DIM {
+                    c[d] = out[d] - query[d];
+                }
+                c
+            });
+            for d in 0..POSE_DIM {
+                c[d] += a * (out[d] - query[d] - c[d]);
+                out[d] = query[d] + c[d];
+            }
         }
     }
 }
@@ -350,6 +541,101 @@ mod tests {
                 assert!(same + 1 >= k, "k = {k}: {same} of {k} agree");
             }
         }
+    }
+
+    /// The pruned search along a trajectory (the path where the previous answer bounds the
+    /// next), on correlated low-rank poses like real ones and on isotropic noise where the
+    /// bound prunes little: always the oracle's set, up to f32 ties.
+    #[test]
+    fn knn_along_a_trajectory_matches_linear_scan() {
+        let mut rng = Rng::new(8);
+        // Poses driven by 5 latent factors plus 2 mm noise.
+        let mix: Vec<[f64; POSE_DIM]> = (0..5)
+            .map(|_| std::array::from_fn(|_| rng.normal() * 0.1))
+            .collect();
+        let pose = |z: &[f64; 5], rng: &mut Rng| -> PoseVector {
+            std::array::from_fn(|d| {
+                (0..5).map(|f| z[f] * mix[f][d]).sum::<f64>() + 0.002 * rng.normal()
+            })
+        };
+        let low_rank: Vec<PoseVector> = (0..4000)
+            .map(|_| {
+                let z = std::array::from_fn(|_| rng.normal());
+                pose(&z, &mut rng)
+            })
+            .collect();
+        let iso = random_poses(2000, &mut rng);
+        for keys in [low_rank, iso] {
+            let mut index = NeighbourIndex::new(&keys).unwrap();
+            let mut q = keys[0];
+            for step in 0..40 {
+                for v in q.iter_mut() {
+                    *v += 0.01 * rng.normal();
+                }
+                let k = 50;
+                let mut got: Vec<usize> = index.knn(&q, k).iter().map(|&i| i as usize).collect();
+                got.sort();
+                let oracle = knn_linear_scan(&keys, &q, k);
+                let d = |i: usize| {
+                    keys[i]
+                        .iter()
+                        .zip(&q)
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum::<f64>()
+                };
+                let kth = d(*oracle.last().unwrap());
+                assert_eq!(got.len(), k, "step {step}");
+                assert!(
+                    got.iter().all(|&i| d(i) <= kth * (1.0 + 1e-4)),
+                    "step {step}: a returned key is farther than the oracle's K-th"
+                );
+            }
+        }
+    }
+
+    /// Smoothing the offset: with α < 1 a step in the neighbours' offset is approached
+    /// geometrically, `reset` forgets it, and α = 1 is Eq. 5 unchanged.
+    #[test]
+    fn offset_smoothing_is_a_first_order_recursion() {
+        // One key at the query with target +1 cm: the raw offset is 0.01 in every component.
+        let key = [0.5; POSE_DIM];
+        let target = key.map(|v| v + 0.01);
+        let mk = |smoothing| {
+            SoftKnn::new(
+                SoftKnnConfig {
+                    k: 1,
+                    frame: KnnFrame::Absolute,
+                    smoothing,
+                    ..Default::default()
+                },
+                &[key],
+                &[target],
+                &[1e-4; POSE_DIM],
+            )
+            .unwrap()
+        };
+        let mut out = [0.0; POSE_DIM];
+        let mut plain = mk(1.0);
+        plain.estimate(&key, &key, &[0.0; POSE_DIM], &mut out);
+        assert!((out[0] - 0.51).abs() < 1e-6);
+        let mut s = mk(0.5);
+        // The first estimate starts the recursion at its own offset.
+        s.estimate(&key, &key, &[0.0; POSE_DIM], &mut out);
+        assert!((out[0] - 0.51).abs() < 1e-6);
+        // The query moves 1 m away: no neighbour passes, the raw offset drops to 0 and the
+        // smoothed one halves each frame.
+        let far = key.map(|v| v + 1.0);
+        for expect in [0.005, 0.0025] {
+            s.estimate(&far, &far, &[0.0; POSE_DIM], &mut out);
+            assert!(
+                (out[0] - far[0] - expect).abs() < 1e-6,
+                "{}",
+                out[0] - far[0]
+            );
+        }
+        s.reset();
+        s.estimate(&far, &far, &[0.0; POSE_DIM], &mut out);
+        assert!((out[0] - far[0]).abs() < 1e-9);
     }
 
     /// Root-relative soft-KNN is translation-equivariant: moving the query and the previous
@@ -406,6 +692,9 @@ mod tests {
                 k: 2,
                 theta: 0.05,
                 frame: KnnFrame::Absolute,
+                target: KnnTarget::Pose,
+                smoothing: 1.0,
+                ..Default::default()
             },
             &[a, b],
             &[ta, tb],

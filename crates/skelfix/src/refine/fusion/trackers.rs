@@ -149,6 +149,7 @@ impl Refiner for SknnTracker {
     fn reset(&mut self) {
         self.nets.reset();
         self.hold.reset();
+        self.knn.reset();
         self.prev_out = None;
         self.prev_raw = None;
     }
@@ -203,6 +204,7 @@ impl Refiner for SknnKfTracker {
     fn reset(&mut self) {
         self.kf.reset();
         self.vplus.reset();
+        self.knn.reset();
         self.prev_x = None;
     }
     fn step(&mut self, frame: &Frame) -> Result<Frame> {
