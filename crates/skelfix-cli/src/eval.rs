@@ -7,6 +7,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
 use skelfix::experiment::evaluate;
+use skelfix::refine::baselines::{self, BaselineConfig};
 use skelfix::refine::drnn::Model;
 use skelfix::refine::fusion::{self, FusionData, SoftKnnConfig, TRACKERS};
 use std::path::{Path, PathBuf};
@@ -47,7 +48,7 @@ pub struct EvalArgs {
     /// Print JSON: {"methods": [{"name", "ape_m", "aje_m_per_frame3", ...}]}.
     #[arg(long)]
     pub json: bool,
-    /// Tracker ids, comma-separated (default: all nine).
+    /// Method ids, comma-separated: the nine trackers and the baselines (default: all).
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<String>>,
     /// Soft-KNN neighbours.
@@ -70,6 +71,16 @@ pub struct EvalArgs {
     pub knn_smoothing: f64,
 }
 
+/// The nine trackers, then the fixed and tuned baselines.
+pub fn all_methods() -> Vec<String> {
+    TRACKERS
+        .iter()
+        .chain(&baselines::BASELINES)
+        .chain(&baselines::TUNED)
+        .map(|s| s.to_string())
+        .collect()
+}
+
 pub fn eval(a: EvalArgs) -> Result<()> {
     let ds =
         dataset::load(&a.dataset).with_context(|| format!("loading {}", a.dataset.display()))?;
@@ -83,9 +94,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let split = Split::parse(&a.split)
         .with_context(|| format!("--split {:?}: expected train, valid or test", a.split))?;
     let fd = fusion_data(&a.model, &model, Some(&ds))?;
-    let methods: Vec<String> = a
-        .methods
-        .unwrap_or_else(|| TRACKERS.iter().map(|s| s.to_string()).collect());
+    let methods: Vec<String> = a.methods.unwrap_or_else(all_methods);
     let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
     let frame = match a.knn_frame.as_str() {
         "root-relative" => skelfix::refine::fusion::KnnFrame::RootRelative,
@@ -119,7 +128,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{:<11} {:>8} {:>10} {:>9} {:>9} {:>8} {:>7} {:>7} {:>9} {:>9}",
+        "{:<20} {:>8} {:>10} {:>9} {:>9} {:>8} {:>7} {:>7} {:>9} {:>9}",
         "method",
         "APE mm",
         "AJE m/f^3",
@@ -134,7 +143,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     for m in &report.methods {
         let x = &m.metrics;
         println!(
-            "{:<11} {:>8.1} {:>10.5} {:>9.1} {:>9.2} {:>8.4} {:>7.3} {:>7.3} {:>9.1} {:>9.0}",
+            "{:<20} {:>8.1} {:>10.5} {:>9.1} {:>9.2} {:>8.4} {:>7.3} {:>7.3} {:>9.1} {:>9.1}",
             m.name,
             x.ape_m * 1000.0,
             x.aje_m_per_frame3,
@@ -152,9 +161,12 @@ pub fn eval(a: EvalArgs) -> Result<()> {
 
 #[derive(Args)]
 pub struct RefineArgs {
+    /// The trained model (needed by the trackers, not by the fixed baselines).
     #[arg(long)]
-    pub model: PathBuf,
-    /// Tracker id: kinect, pdrnn, sknn, kf, sknnkf, sknn-pdrnn, sknn-vdrnn, naive-sknn, kf-pdrnn.
+    pub model: Option<PathBuf>,
+    /// Method id: a tracker (kinect, pdrnn, sknn, kf, sknnkf, sknn-pdrnn, sknn-vdrnn,
+    /// naive-sknn, kf-pdrnn) or a baseline (holt-gesture, holt-menu, holt-smooth, one-euro,
+    /// kalman-cv, kalman-ca, savgol, moving-average; `-tuned` forms need --dataset).
     #[arg(long, default_value = "sknnkf")]
     pub method: String,
     /// A recording in any supported format.
@@ -162,7 +174,8 @@ pub struct RefineArgs {
     /// Output: .csv or .jsonl.
     #[arg(short, long)]
     pub out: PathBuf,
-    /// The paired dataset, to fit the fusion data if the model directory lacks it.
+    /// The paired dataset: fits the fusion data if the model directory lacks it, and tunes a
+    /// `-tuned` baseline on its validation split.
     #[arg(long)]
     pub dataset: Option<PathBuf>,
     #[command(flatten)]
@@ -170,12 +183,30 @@ pub struct RefineArgs {
 }
 
 pub fn refine(a: RefineArgs) -> Result<()> {
-    let model = Model::load(&a.model)?;
     let ds = match &a.dataset {
         Some(d) => Some(dataset::load(d)?),
         None => None,
     };
-    let fd = fusion_data(&a.model, &model, ds.as_ref())?;
+    let mut tracker: Box<dyn skelfix::refine::Refiner> =
+        if baselines::BASELINES.contains(&a.method.as_str()) {
+            BaselineConfig::preset(&a.method)?.build(&a.method)?
+        } else if baselines::TUNED.contains(&a.method.as_str()) {
+            let ds = ds
+                .as_ref()
+                .with_context(|| format!("{} is tuned on a dataset: give --dataset", a.method))?;
+            let (r, cfg, _) =
+                skelfix::experiment::build_method(&a.method, ds, None, &SoftKnnConfig::default())?;
+            eprintln!("tuned parameters: {}", serde_json::to_string(&cfg)?);
+            r
+        } else {
+            let m = a
+                .model
+                .as_ref()
+                .with_context(|| format!("tracker {} needs --model", a.method))?;
+            let model = Model::load(m)?;
+            let fd = fusion_data(m, &model, ds.as_ref())?;
+            fusion::build(&a.method, &model, &fd, &SoftKnnConfig::default())?
+        };
     let mut seq = skelfix::io::read(&a.input, &a.opts.options()?)?;
     // The networks were trained on 30 Hz: resample anything else.
     if let Some(rate) = seq.rate() {
@@ -184,7 +215,6 @@ pub fn refine(a: RefineArgs) -> Result<()> {
             seq = skelfix::skeleton::resample(&seq, &Default::default())?;
         }
     }
-    let mut tracker = fusion::build(&a.method, &model, &fd, &SoftKnnConfig::default())?;
     let out = skelfix::refine::run(tracker.as_mut(), &seq)?;
     skelfix::io::write(&a.out, &out)?;
     println!(

@@ -5,6 +5,7 @@ mod dataset;
 mod eval;
 mod inspect;
 mod progress;
+mod report;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -35,8 +36,10 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Evaluate every tracker on a split of a paired dataset.
     Eval(eval::EvalArgs),
-    /// Refine a recording with one tracker.
+    /// Refine a recording with one tracker or baseline.
     Refine(eval::RefineArgs),
+    /// Write the reproduction report: tables, figures, the paper's numbers beside ours.
+    Report(report::ReportArgs),
 }
 
 fn main() {
@@ -49,6 +52,7 @@ fn main() {
         Command::Bench(a) => bench::run(a),
         Command::Eval(a) => eval::eval(a),
         Command::Refine(a) => eval::refine(a),
+        Command::Report(a) => report::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -33,6 +33,11 @@ fn every_subcommand_has_help() {
         vec!["inspect", "--help"],
         vec!["convert", "--help"],
         vec!["dataset", "ui-prmd", "--help"],
+        vec!["train", "--help"],
+        vec!["eval", "--help"],
+        vec!["refine", "--help"],
+        vec!["report", "--help"],
+        vec!["bench", "--help"],
     ] {
         let o = bin().args(&sub).output().unwrap();
         assert!(o.status.success(), "{sub:?}");
@@ -129,4 +134,34 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope.csv"));
+}
+
+/// A classic filter needs no model: `refine --method holt-gesture` smooths a recording, keeps
+/// its frames and joints, and a tracker without `--model` is a clear error.
+#[test]
+fn refine_with_a_baseline_needs_no_model() {
+    let dir = tmp("refine");
+    let (csv, out) = (dir.join("in.csv"), dir.join("out.csv"));
+    std::fs::write(&csv, csv_fixture()).unwrap();
+    let o = bin()
+        .args(["refine", "--method", "holt-gesture"])
+        .arg(&csv)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a = skelfix::io::csv::read(&csv).unwrap();
+    let b = skelfix::io::csv::read(&out).unwrap();
+    assert_eq!(a.len(), b.len());
+    assert_eq!(a.joints, b.joints);
+    let o = bin()
+        .args(["refine", "--method", "sknnkf"])
+        .arg(&csv)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--model"));
 }

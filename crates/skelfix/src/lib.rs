@@ -3,7 +3,8 @@
 //! Neural Networks" (2016).
 //!
 //! Layout: [`skeleton`] (joint tables, frames, transforms, alignment), [`io`] (formats),
-//! [`dataset`] (paired Kinect/mocap data), [`metrics`].
+//! [`dataset`] (paired Kinect/mocap data), [`refine`] (baselines, networks, fusion), [`metrics`],
+//! [`training`], [`experiment`] (the runner), [`report`] (tables and figures).
 
 // Numeric kernels walk several fixed-size arrays in lockstep (component k of a pose, its
 // velocity, its gate); indexed loops mirror the equations they implement.
@@ -16,6 +17,7 @@ pub mod io;
 pub mod math;
 pub mod metrics;
 pub mod refine;
+pub mod report;
 pub mod rng;
 pub mod skeleton;
 pub mod training;

@@ -3,9 +3,10 @@
 
 use crate::dataset::{PairedDataset, Split};
 use crate::metrics::accuracy::{frame_errors, Accumulator, Metrics};
+use crate::refine::baselines::{self, BaselineConfig, Objective, Tuning};
 use crate::refine::drnn::Model;
 use crate::refine::fusion::{self, FusionData, SoftKnnConfig};
-use crate::refine::run;
+use crate::refine::{run, Refiner};
 use crate::Result;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -19,6 +20,41 @@ pub struct MethodResult {
     pub per_exercise: BTreeMap<String, ExerciseResult>,
     /// Median per-frame refinement time over the split, microseconds (one thread).
     pub median_step_us: f64,
+    /// A baseline's parameters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<BaselineConfig>,
+    /// A tuned baseline's search on the validation split.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tuning: Option<Tuning>,
+}
+
+/// Evaluations a tuned baseline's search may spend on the validation split.
+pub const TUNING_EVALUATIONS: usize = 150;
+
+/// A built method: the refiner, a baseline's parameters, a tuned baseline's search.
+pub type BuiltMethod = (Box<dyn Refiner>, Option<BaselineConfig>, Option<Tuning>);
+
+/// Builds method `id`: a tracker (needs the model and its fusion data) or a baseline (a tuned
+/// one is first tuned on `ds`'s validation split).
+pub fn build_method(
+    id: &str,
+    ds: &PairedDataset,
+    model: Option<(&Model, &FusionData)>,
+    knn: &SoftKnnConfig,
+) -> Result<BuiltMethod> {
+    if baselines::is_baseline(id) {
+        let start = BaselineConfig::preset(id)?;
+        if baselines::TUNED.contains(&id) {
+            let valid: Vec<_> = ds.split(Split::Valid).collect();
+            let t = baselines::tune(&start, &valid, &Objective::default(), TUNING_EVALUATIONS)?;
+            return Ok((t.config.build(id)?, Some(t.config.clone()), Some(t)));
+        }
+        return Ok((start.build(id)?, Some(start), None));
+    }
+    let (model, fd) = model.ok_or_else(|| {
+        crate::Error::Data(format!("method {id} needs a trained model (--model)"))
+    })?;
+    Ok((fusion::build(id, model, fd, knn)?, None, None))
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,7 +95,7 @@ pub fn evaluate(
         .collect();
     let mut out = Vec::new();
     for (mi, id) in methods.iter().enumerate() {
-        let mut tracker = fusion::build(id, model, fusion_data, knn)?;
+        let (mut tracker, config, tuning) = build_method(id, ds, Some((model, fusion_data)), knn)?;
         let mut acc = Accumulator::default();
         let mut per_ex: BTreeMap<String, Accumulator> = BTreeMap::new();
         let mut times = Vec::new();
@@ -92,6 +128,8 @@ pub fn evaluate(
                 })
                 .collect(),
             median_step_us: crate::math::median(&mut times).unwrap_or(f64::NAN),
+            config,
+            tuning,
         });
     }
     Ok(EvalReport {

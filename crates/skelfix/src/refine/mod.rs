@@ -2,6 +2,7 @@
 //! filter. Batch evaluation, streaming and benchmarks all drive the same [`Refiner::step`], so
 //! offline and live results cannot differ.
 
+pub mod baselines;
 pub mod drnn;
 pub mod fusion;
 

@@ -1,0 +1,328 @@
+//! The classic filters users run today (`../shared/paper/BASELINES.md` defines each), as causal
+//! per-frame refiners: Holt double exponential smoothing as in the Kinect SDK's joint filter,
+//! the One Euro filter, constant-velocity and constant-acceleration Kalman filters, a causal
+//! Savitzky-Golay filter and a moving average.
+//!
+//! Every filter works per joint on all 25 Kinect v2 joints, in metres, with its own state per
+//! joint. A joint that is not tracked (or sits exactly at the origin, the SDK's "no data")
+//! restarts that joint's filter and is passed through as not tracked. Each has a `-tuned` form
+//! whose parameters a search chooses on the validation split ([`tune`]).
+
+pub mod holt;
+pub mod kalman;
+pub mod one_euro;
+pub mod savgol;
+pub mod tune;
+
+use crate::refine::Refiner;
+use crate::skeleton::{Frame, TrackingState, N_JOINTS};
+use crate::{Error, Result, Vec3};
+use serde::{Deserialize, Serialize};
+
+pub use holt::HoltParams;
+pub use kalman::{KalmanCaParams, KalmanCvParams};
+pub use one_euro::OneEuroParams;
+pub use savgol::{MovingAverageParams, SavGolParams};
+pub use tune::{tune, Objective, Tuning};
+
+/// The baselines with fixed (documented) parameters, by CLI id.
+pub const BASELINES: [&str; 8] = [
+    "holt-gesture",
+    "holt-menu",
+    "holt-smooth",
+    "one-euro",
+    "kalman-cv",
+    "kalman-ca",
+    "savgol",
+    "moving-average",
+];
+
+/// The tuned forms: `<family>-tuned` starts from the family's default and searches its
+/// parameters on the validation split.
+pub const TUNED: [&str; 6] = [
+    "holt-tuned",
+    "one-euro-tuned",
+    "kalman-cv-tuned",
+    "kalman-ca-tuned",
+    "savgol-tuned",
+    "moving-average-tuned",
+];
+
+/// Frame period assumed when the input carries no usable time step (seconds, Kinect's 30 Hz).
+pub const DEFAULT_FRAME_TIME: f64 = 1.0 / 30.0;
+
+/// One filter of one joint.
+pub trait JointFilter: Clone + Send {
+    /// Forget the joint's history.
+    fn reset(&mut self);
+    /// Filters a position (m); `inferred` marks a joint the tracker only guessed; `dt` is the
+    /// time since the previous frame (s).
+    fn step(&mut self, x: Vec3, inferred: bool, dt: f64) -> Vec3;
+}
+
+/// A baseline's parameters: plain data, checked by [`BaselineConfig::build`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "filter", rename_all = "snake_case")]
+pub enum BaselineConfig {
+    Holt(HoltParams),
+    OneEuro(OneEuroParams),
+    KalmanCv(KalmanCvParams),
+    KalmanCa(KalmanCaParams),
+    SavitzkyGolay(SavGolParams),
+    MovingAverage(MovingAverageParams),
+}
+
+impl BaselineConfig {
+    /// The fixed-parameter baseline `id` (one of [`BASELINES`]), or the default a tuned
+    /// family (`holt-tuned`, ...) starts its search from.
+    pub fn preset(id: &str) -> Result<BaselineConfig> {
+        Ok(match id {
+            "holt-gesture" | "holt-tuned" => BaselineConfig::Holt(HoltParams::GESTURE),
+            "holt-menu" => BaselineConfig::Holt(HoltParams::MENU),
+            "holt-smooth" => BaselineConfig::Holt(HoltParams::SMOOTH),
+            "one-euro" | "one-euro-tuned" => BaselineConfig::OneEuro(OneEuroParams::default()),
+            "kalman-cv" | "kalman-cv-tuned" => BaselineConfig::KalmanCv(Default::default()),
+            "kalman-ca" | "kalman-ca-tuned" => BaselineConfig::KalmanCa(Default::default()),
+            "savgol" | "savgol-tuned" => BaselineConfig::SavitzkyGolay(Default::default()),
+            "moving-average" | "moving-average-tuned" => {
+                BaselineConfig::MovingAverage(Default::default())
+            }
+            other => {
+                return Err(Error::config(
+                    "baseline",
+                    other,
+                    format!("known: {}, {}", BASELINES.join(", "), TUNED.join(", ")),
+                ))
+            }
+        })
+    }
+
+    /// Checks the parameters and builds the refiner, named `id`.
+    pub fn build(&self, id: &str) -> Result<Box<dyn Refiner>> {
+        Ok(match self {
+            BaselineConfig::Holt(p) => Box::new(PerJoint::new(id, holt::Holt::new(p)?)),
+            BaselineConfig::OneEuro(p) => Box::new(PerJoint::new(id, one_euro::OneEuro::new(p)?)),
+            BaselineConfig::KalmanCv(p) => Box::new(PerJoint::new(id, kalman::PolyKalman::cv(p)?)),
+            BaselineConfig::KalmanCa(p) => Box::new(PerJoint::new(id, kalman::PolyKalman::ca(p)?)),
+            BaselineConfig::SavitzkyGolay(p) => {
+                Box::new(PerJoint::new(id, savgol::Polynomial::savitzky_golay(p)?))
+            }
+            BaselineConfig::MovingAverage(p) => {
+                Box::new(PerJoint::new(id, savgol::Polynomial::moving_average(p)?))
+            }
+        })
+    }
+}
+
+/// Whether `id` names a baseline (fixed or tuned).
+pub fn is_baseline(id: &str) -> bool {
+    BASELINES.contains(&id) || TUNED.contains(&id)
+}
+
+/// A [`JointFilter`] run on every joint of a frame.
+#[derive(Clone, Debug)]
+pub struct PerJoint<F> {
+    id: String,
+    filters: Vec<F>,
+    live: [bool; N_JOINTS],
+    last_time: Option<f64>,
+}
+
+impl<F: JointFilter> PerJoint<F> {
+    pub fn new(id: &str, filter: F) -> Self {
+        PerJoint {
+            id: id.to_string(),
+            filters: vec![filter; N_JOINTS],
+            live: [false; N_JOINTS],
+            last_time: None,
+        }
+    }
+}
+
+impl<F: JointFilter + 'static> Refiner for PerJoint<F> {
+    fn name(&self) -> &str {
+        &self.id
+    }
+    fn reset(&mut self) {
+        for f in &mut self.filters {
+            f.reset();
+        }
+        self.live = [false; N_JOINTS];
+        self.last_time = None;
+    }
+    fn step(&mut self, frame: &Frame) -> Result<Frame> {
+        let dt = match self.last_time {
+            Some(t) if frame.time > t => frame.time - t,
+            _ => DEFAULT_FRAME_TIME,
+        };
+        self.last_time = Some(frame.time);
+        let mut out = *frame;
+        for j in 0..N_JOINTS {
+            let (x, s) = (frame.positions[j], frame.states[j]);
+            // BASELINES.md: a joint at exactly (0,0,0), or not tracked, restarts its filter.
+            if s == TrackingState::NotTracked || x == Vec3::ZERO {
+                if self.live[j] {
+                    self.filters[j].reset();
+                    self.live[j] = false;
+                }
+                continue;
+            }
+            self.live[j] = true;
+            out.positions[j] = self.filters[j].step(x, s == TrackingState::Inferred, dt);
+        }
+        Ok(out)
+    }
+}
+
+pub(crate) fn check(name: &'static str, value: f64, ok: bool, why: &str) -> Result<()> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::config(name, value, why))
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::rng::Rng;
+    use crate::skeleton::JointId;
+
+    /// A noisy 30 Hz walk of all joints with a dropout of the left hand at frames 10-12.
+    pub fn noisy_sequence(n: usize, seed: u64) -> Vec<Frame> {
+        let mut rng = Rng::new(seed);
+        (0..n)
+            .map(|t| {
+                let mut f = Frame::at(t as f64 / 30.0);
+                for j in JointId::ALL {
+                    let i = j.index() as f64;
+                    let p = Vec3::new(
+                        0.02 * i + 0.3 * (t as f64 * 0.1).sin() + 0.01 * rng.normal(),
+                        0.05 * i + 0.01 * rng.normal(),
+                        2.5 + 0.01 * rng.normal(),
+                    );
+                    let lost = j == JointId::HandLeft && (10..13).contains(&t);
+                    if !lost {
+                        let s = if j == JointId::WristRight && t % 7 == 0 {
+                            TrackingState::Inferred
+                        } else {
+                            TrackingState::Tracked
+                        };
+                        f.set(j, p, s);
+                    }
+                }
+                f
+            })
+            .collect()
+    }
+
+    fn all_configs() -> Vec<(String, BaselineConfig)> {
+        BASELINES
+            .iter()
+            .map(|id| (id.to_string(), BaselineConfig::preset(id).unwrap()))
+            .collect()
+    }
+
+    /// Causality: changing frame t+k never changes outputs up to t; batch equals a fresh
+    /// streaming run; lost joints stay lost.
+    #[test]
+    fn every_baseline_is_causal_and_keeps_lost_joints_lost() {
+        let input = noisy_sequence(60, 3);
+        for (id, cfg) in all_configs() {
+            let mut a = cfg.build(&id).unwrap();
+            let mut b = cfg.build(&id).unwrap();
+            let mut changed = input.clone();
+            for f in &mut changed[40..] {
+                for p in f.positions.iter_mut() {
+                    *p += Vec3::new(0.3, -0.2, 0.1);
+                }
+            }
+            for t in 0..60 {
+                let ya = a.step(&input[t]).unwrap();
+                let yb = b.step(&changed[t]).unwrap();
+                if t < 40 {
+                    assert_eq!(ya, yb, "{id}: frame {t} changed by a later frame");
+                }
+                if (10..13).contains(&t) {
+                    assert_eq!(ya.state(JointId::HandLeft), TrackingState::NotTracked);
+                }
+            }
+        }
+    }
+
+    /// A joint at rest stays at rest: every filter's output of a constant input is the input
+    /// (1e-9 m).
+    #[test]
+    fn constant_input_stays_constant() {
+        let mut f = Frame::at(0.0);
+        for j in JointId::ALL {
+            f.set(
+                j,
+                Vec3::new(0.1 * j.index() as f64, 1.0, 2.5),
+                TrackingState::Tracked,
+            );
+        }
+        for (id, cfg) in all_configs() {
+            let mut r = cfg.build(&id).unwrap();
+            for t in 0..40 {
+                let mut g = f;
+                g.time = t as f64 / 30.0;
+                let y = r.step(&g).unwrap();
+                for j in 0..N_JOINTS {
+                    assert!(
+                        (y.positions[j] - f.positions[j]).norm() < 1e-9,
+                        "{id}: frame {t} joint {j}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Smoothing filters reduce the jitter of a noisy still joint (their reason to exist).
+    #[test]
+    fn every_baseline_reduces_jitter_at_rest() {
+        let mut rng = Rng::new(9);
+        let input: Vec<Frame> = (0..300)
+            .map(|t| {
+                let mut f = Frame::at(t as f64 / 30.0);
+                f.set(
+                    JointId::Head,
+                    Vec3::new(0.005 * rng.normal(), 0.5, 2.5),
+                    TrackingState::Tracked,
+                );
+                f
+            })
+            .collect();
+        let rms_step = |xs: &[f64]| {
+            (xs.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / xs.len() as f64).sqrt()
+        };
+        let raw: Vec<f64> = input.iter().map(|f| f.position(JointId::Head).x).collect();
+        for (id, cfg) in all_configs() {
+            let mut r = cfg.build(&id).unwrap();
+            let out: Vec<f64> = input
+                .iter()
+                .map(|f| r.step(f).unwrap().position(JointId::Head).x)
+                .collect();
+            assert!(
+                rms_step(&out[20..]) < 0.8 * rms_step(&raw[20..]),
+                "{id}: {} vs raw {}",
+                rms_step(&out[20..]),
+                rms_step(&raw[20..])
+            );
+        }
+    }
+
+    #[test]
+    fn unknown_ids_and_bad_parameters_are_named() {
+        let e = BaselineConfig::preset("holt-fancy")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("holt-fancy"), "{e}");
+        let bad = BaselineConfig::Holt(HoltParams {
+            smoothing: 1.5,
+            ..HoltParams::GESTURE
+        });
+        let e = bad.build("x").err().unwrap().to_string();
+        assert!(e.contains("smoothing") && e.contains("1.5"), "{e}");
+    }
+}
