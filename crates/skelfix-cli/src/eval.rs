@@ -67,7 +67,7 @@ pub struct EvalArgs {
     #[arg(long, default_value = "correction")]
     pub knn_target: String,
     /// Soft-KNN offset smoothing gain in (0, 1]; 1 = none.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.03)]
     pub knn_smoothing: f64,
 }
 

@@ -6,6 +6,7 @@ mod eval;
 mod inspect;
 mod progress;
 mod report;
+mod simulate;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +41,8 @@ enum Command {
     Refine(eval::RefineArgs),
     /// Write the reproduction report: tables, figures, the paper's numbers beside ours.
     Report(report::ReportArgs),
+    /// Simulate a Kinect from mocap; `calibrate` and `check` it against real pairs.
+    Simulate(simulate::SimulateArgs),
 }
 
 fn main() {
@@ -53,6 +56,7 @@ fn main() {
         Command::Eval(a) => eval::eval(a),
         Command::Refine(a) => eval::refine(a),
         Command::Report(a) => report::run(a),
+        Command::Simulate(a) => simulate::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -19,6 +19,7 @@ pub mod metrics;
 pub mod refine;
 pub mod report;
 pub mod rng;
+pub mod simulator;
 pub mod skeleton;
 pub mod training;
 

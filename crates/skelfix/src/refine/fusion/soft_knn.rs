@@ -81,10 +81,11 @@ pub struct SoftKnnConfig {
     /// `c̄_t = c̄_{t-1} + α (c_t - c̄_{t-1})` with `c_t = ẑ_t - q_t`; 1 = none (Eq. 5 as written).
     /// Each frame's neighbours are a fresh sample from other people, so `c_t` carries sampling
     /// noise that the third difference of the jerk metric multiplies; the offset itself changes
-    /// with the pose, slowly. Default 0.1 (a 10-frame time constant), chosen on the validation
-    /// split (fast model, `sknnkf` APE mm / AJE m/frame^3: α = 1 32.1 / 0.00580, 0.3 31.9 /
-    /// 0.00207, 0.1 31.8 / 0.00188, 0.03 31.7 / 0.00185; `skelfix eval --split valid
-    /// --knn-smoothing A`).
+    /// with the pose, slowly. Default 0.03 (a 33-frame time constant), the best of 1, 0.3, 0.1,
+    /// 0.03, 0.01 on the validation split by the baselines' objective APE + 8 AJE, for both the
+    /// fast and the paper model (paper model, `sknnkf` APE mm / AJE m/frame^3: α = 1 35.4 /
+    /// 0.01103, 0.3 34.9 / 0.00278, 0.1 34.6 / 0.00238, 0.03 34.5 / 0.00233, 0.01 34.7 / 0.00232;
+    /// `skelfix eval --split valid --methods sknnkf --knn-smoothing A`).
     pub smoothing: f64,
 }
 
@@ -96,7 +97,7 @@ impl Default for SoftKnnConfig {
             frame: KnnFrame::RootRelative,
             weighting: KnnWeighting::Mean,
             target: KnnTarget::Correction,
-            smoothing: 0.1,
+            smoothing: 0.03,
         }
     }
 }

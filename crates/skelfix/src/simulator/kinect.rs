@@ -1,0 +1,737 @@
+//! What a Kinect v2 reports for a ground-truth motion: each mechanism below is a parameter of
+//! [`SimConfig`], and `skelfix simulate calibrate` fits the measurable ones on real pairs.
+//!
+//! 1. **Joint definitions differ** (a depth-silhouette skeleton against marker-based joint
+//!    centres): a constant offset per joint in the body's frame (right, up, forward), varied per
+//!    subject. Evidence: on UI-PRMD the mean Kinect-minus-Vicon offset per joint is tens of mm
+//!    and consistent across subjects (ankles and hips largest), which `--joint-offsets` of the
+//!    dataset builder already exploits.
+//! 2. **Noise that is temporally correlated and shared down the skeleton**: a smooth drift (an
+//!    AR(1), coefficient ρ per frame, through a one-pole low-pass) plus white jitter, both scaled
+//!    by `(depth / 2.5 m)^depth_exponent` (time-of-flight depth noise
+//!    grows with distance; Fankhauser et al. 2015 measured roughly quadratic growth for the
+//!    Kinect v2). A joint's drift is its parent's plus its own: the tracker fits a whole
+//!    skeleton, so neighbouring joints err together (UI-PRMD: joint errors of about 5 cm, bone
+//!    lengths varying by only 3.3%). The fit is in [`super::calibrate`].
+//! 3. **Self-occlusion from body geometry**: a joint is `Inferred` when the ray from the sensor
+//!    to it passes through the torso (a capsule SpineBase-SpineShoulder), the head, or a limb
+//!    segment (capsules) not attached to it, nearer the sensor. Inferred joints then **drift**
+//!    (a random walk) and **snap toward the occluder** (pulled part of the way to the nearest
+//!    point of the occluding segment), the failure users of the SDK report when an arm crosses
+//!    the body.
+//! 4. **Left/right confusion** when the body is side-on to the sensor (more than 60 degrees) or
+//!    the legs cross: with a small probability per frame the tracker swaps the left and right
+//!    limb joints for a few frames.
+//! 5. **Brief jumps**: rare single-joint excursions of about 10 cm for one to three frames.
+//! 6. **Dropped frames**: the 30 Hz stream occasionally misses one (the timestamps show a gap).
+//!
+//! Bone lengths vary as a consequence of 1-5 (each joint errs independently). Deterministic for
+//! a seed.
+
+use super::body::HIP_DROP;
+use crate::rng::Rng;
+use crate::skeleton::{Frame, JointId, Sequence, TrackingState, N_JOINTS};
+use crate::{Error, Result, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Simulator parameters; `Default` holds values calibrated on UI-PRMD's training subjects
+/// (`skelfix simulate calibrate --dataset out/ui-prmd -o sim.json`), joints in Kinect v2 SDK
+/// order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SimConfig {
+    /// Mean Kinect-minus-truth offset per joint in the body frame (right, up, forward), m.
+    pub joint_offsets_m: Vec<[f64; 3]>,
+    /// Per-subject spread of those offsets (standard deviation per component), m.
+    pub offset_spread_m: f64,
+    /// White jitter per joint at 2.5 m depth (standard deviation per axis), m.
+    pub jitter_m: Vec<f64>,
+    /// Each joint's own drift, added to its parent's, at 2.5 m depth (stationary standard
+    /// deviation per axis), m.
+    pub drift_m: Vec<f64>,
+    /// Drift coefficient per frame (0..1).
+    pub drift_rho: f64,
+    /// The drift then passes a one-pole low-pass `y_t = β y_{t-1} + (1 - β) x_t`: Kinect errors
+    /// are smooth from frame to frame (UI-PRMD: median raw jerk 0.0037 m/frame^3, while white
+    /// noise of the measured error size would give ten times that), so a plain AR(1), whose
+    /// increments are white, is too rough.
+    pub drift_smoothing: f64,
+    /// Noise grows as `(depth / 2.5 m)^depth_exponent`.
+    pub depth_exponent: f64,
+    /// Radii of the occluding volumes (m).
+    pub torso_radius_m: f64,
+    pub limb_radius_m: f64,
+    pub head_radius_m: f64,
+    /// Random-walk step of an occluded joint's error (m per frame, per axis).
+    pub occluded_drift_m: f64,
+    /// Share of the way an occluded joint is pulled toward its occluder each frame.
+    pub occluded_snap: f64,
+    /// Chance per frame that a side-on or crossed-legs pose starts a left/right swap.
+    pub swap_probability: f64,
+    /// Frames a swap lasts.
+    pub swap_frames: usize,
+    /// Chance per joint and frame of a brief jump, and its size (m).
+    pub jump_probability: f64,
+    pub jump_m: f64,
+    /// Chance that a frame is dropped from the stream.
+    pub drop_probability: f64,
+}
+
+// The built-in calibration: `skelfix simulate calibrate --dataset out/ui-prmd -o sim.json` on
+// UI-PRMD's training subjects (1-6), rounded. Joints UI-PRMD's Vicon set lacks (head, hands,
+// feet, thumbs, hand tips) have no offset and the mean noise of the others.
+
+/// Mean Kinect-minus-Vicon offset per joint (right, up, forward), m, SDK order.
+const DEFAULT_OFFSETS: [[f64; 3]; N_JOINTS] = [
+    [-0.000, 0.002, 0.023],   // SpineBase
+    [0.000, -0.032, 0.036],   // SpineMid
+    [-0.007, -0.023, 0.008],  // Neck
+    [0.000, -0.005, 0.027],   // Head
+    [-0.004, -0.025, -0.025], // ShoulderLeft
+    [-0.018, -0.010, -0.030], // ElbowLeft
+    [0.004, 0.004, 0.004],    // WristLeft
+    [0.000, 0.000, 0.000],    // HandLeft
+    [0.030, -0.014, -0.016],  // ShoulderRight
+    [0.027, -0.011, -0.040],  // ElbowRight
+    [-0.014, 0.007, 0.004],   // WristRight
+    [0.000, 0.000, 0.000],    // HandRight
+    [0.030, 0.007, -0.010],   // HipLeft
+    [0.005, 0.017, -0.017],   // KneeLeft
+    [0.014, 0.056, -0.018],   // AnkleLeft
+    [0.019, 0.026, 0.022],    // FootLeft
+    [-0.035, 0.005, -0.008],  // HipRight
+    [-0.008, 0.018, -0.011],  // KneeRight
+    [-0.003, 0.055, -0.019],  // AnkleRight
+    [-0.026, 0.017, 0.022],   // FootRight
+    [-0.004, -0.026, 0.009],  // SpineShoulder
+    [0.000, 0.000, 0.000],    // HandTipLeft
+    [0.000, 0.000, 0.000],    // ThumbLeft
+    [0.000, 0.000, 0.000],    // HandTipRight
+    [0.000, 0.000, 0.000],    // ThumbRight
+];
+/// White jitter per joint at 2.5 m (m).
+const DEFAULT_JITTER: [f64; N_JOINTS] = [
+    0.0000, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000, 0.0004, 0.0002, 0.0000, 0.0009, 0.0018, 0.0002,
+    0.0000, 0.0000, 0.0000, 0.0008, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000, 0.0002, 0.0002, 0.0002,
+    0.0002,
+];
+/// Own drift per joint at 2.5 m (m).
+const DEFAULT_DRIFT: [f64; N_JOINTS] = [
+    0.0142, 0.0111, 0.0047, 0.0080, 0.0119, 0.0154, 0.0145, 0.0169, 0.0145, 0.0167, 0.0207, 0.0169,
+    0.0059, 0.0236, 0.0252, 0.0244, 0.0057, 0.0261, 0.0367, 0.0329, 0.0080, 0.0169, 0.0169, 0.0169,
+    0.0169,
+];
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            joint_offsets_m: DEFAULT_OFFSETS.to_vec(),
+            offset_spread_m: 0.0148,
+            jitter_m: DEFAULT_JITTER.to_vec(),
+            drift_m: DEFAULT_DRIFT.to_vec(),
+            drift_rho: 0.896,
+            drift_smoothing: 0.80,
+            depth_exponent: 2.0,
+            torso_radius_m: 0.13,
+            limb_radius_m: 0.05,
+            head_radius_m: 0.10,
+            occluded_drift_m: 0.008,
+            occluded_snap: 0.15,
+            swap_probability: 0.01,
+            swap_frames: 8,
+            jump_probability: 0.0005,
+            jump_m: 0.10,
+            drop_probability: 0.005,
+        }
+    }
+}
+
+impl SimConfig {
+    pub fn validate(&self) -> Result<()> {
+        let n = |name: &'static str, len: usize| {
+            if len == N_JOINTS {
+                Ok(())
+            } else {
+                Err(Error::config(
+                    name,
+                    len,
+                    "needs one value per Kinect v2 joint (25)",
+                ))
+            }
+        };
+        n("joint_offsets_m", self.joint_offsets_m.len())?;
+        n("jitter_m", self.jitter_m.len())?;
+        n("drift_m", self.drift_m.len())?;
+        let p = |name: &'static str, v: f64| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(Error::config(name, v, "a probability or gain in [0, 1]"))
+            }
+        };
+        p("drift_rho", self.drift_rho)?;
+        if !(0.0..1.0).contains(&self.drift_smoothing) {
+            return Err(Error::config(
+                "drift_smoothing",
+                self.drift_smoothing,
+                "a low-pass coefficient in [0, 1)",
+            ));
+        }
+        p("occluded_snap", self.occluded_snap)?;
+        p("swap_probability", self.swap_probability)?;
+        p("jump_probability", self.jump_probability)?;
+        p("drop_probability", self.drop_probability)?;
+        for (name, v) in [
+            ("offset_spread_m", self.offset_spread_m),
+            ("torso_radius_m", self.torso_radius_m),
+            ("limb_radius_m", self.limb_radius_m),
+            ("occluded_drift_m", self.occluded_drift_m),
+            ("jump_m", self.jump_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::config(name, v, "must be finite and >= 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The body frame (right, up, forward) of a frame's joints: right from the hips (else the
+/// shoulders), up from SpineBase to SpineShoulder, made orthonormal.
+pub fn body_frame(f: &Frame) -> Option<[Vec3; 3]> {
+    use JointId::*;
+    let pair = |a, b| Some(f.get(b)? - f.get(a)?);
+    let right = pair(HipLeft, HipRight).or_else(|| pair(ShoulderLeft, ShoulderRight))?;
+    let up = pair(SpineBase, SpineShoulder).unwrap_or(Vec3::new(0.0, 1.0, 0.0));
+    let up = up.normalized();
+    let right = (right - up * right.dot(up)).normalized();
+    let fwd = right.cross(up).normalized();
+    (right.is_finite() && up.is_finite() && fwd.is_finite()).then_some([right, up, fwd])
+}
+
+/// The segments that can occlude: (from, to, is it the torso).
+const SEGMENTS: [(JointId, JointId); 9] = {
+    use JointId::*;
+    [
+        (SpineBase, SpineShoulder),
+        (ShoulderLeft, ElbowLeft),
+        (ElbowLeft, WristLeft),
+        (ShoulderRight, ElbowRight),
+        (ElbowRight, WristRight),
+        (HipLeft, KneeLeft),
+        (KneeLeft, AnkleLeft),
+        (HipRight, KneeRight),
+        (KneeRight, AnkleRight),
+    ]
+};
+
+/// Closest points between segment p0-p1 and segment q0-q1: (s, t) parameters.
+fn closest(p0: Vec3, p1: Vec3, q0: Vec3, q1: Vec3) -> (f64, f64) {
+    let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
+    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
+    let c = d1.dot(r);
+    let b = d1.dot(d2);
+    let denom = a * e - b * b;
+    let mut s = if denom > 1e-12 {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = if e > 1e-12 { (b * s + f) / e } else { 0.0 };
+    if t < 0.0 {
+        t = 0.0;
+        s = if a > 1e-12 {
+            (-c / a).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+    } else if t > 1.0 {
+        t = 1.0;
+        s = if a > 1e-12 {
+            ((b - c) / a).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+    }
+    (s, t)
+}
+
+/// The nearest occluder of joint `j` seen from the sensor at the origin: the point on the
+/// occluding segment's axis closest to the ray, or `None` when the joint is visible.
+pub fn occluder(f: &Frame, j: JointId, cfg: &SimConfig) -> Option<Vec3> {
+    let p = f.get(j)?;
+    // The ray stops 2 cm short of the joint: the joint's own surface does not hide it.
+    let end = p * (1.0 - 0.02 / p.norm().max(0.1));
+    let attached = |a: JointId, b: JointId| {
+        a == j || b == j || a.parent() == Some(j) || j.parent() == Some(b) || b.parent() == Some(j)
+    };
+    let mut best: Option<(f64, Vec3)> = None;
+    for (k, (a, b)) in SEGMENTS.iter().enumerate() {
+        let torso = k == 0;
+        if !torso && attached(*a, *b) {
+            continue;
+        }
+        // The torso cannot hide the spine, nor the hips and shoulders on its own surface.
+        if torso
+            && matches!(
+                j,
+                JointId::SpineBase
+                    | JointId::SpineMid
+                    | JointId::SpineShoulder
+                    | JointId::Neck
+                    | JointId::HipLeft
+                    | JointId::HipRight
+                    | JointId::ShoulderLeft
+                    | JointId::ShoulderRight
+            )
+        {
+            continue;
+        }
+        let (Some(qa), Some(qb)) = (f.get(*a), f.get(*b)) else {
+            continue;
+        };
+        let (qa, qb) = if torso {
+            (qa - Vec3::new(0.0, HIP_DROP, 0.0), qb)
+        } else {
+            (qa, qb)
+        };
+        let radius = if torso {
+            cfg.torso_radius_m
+        } else {
+            cfg.limb_radius_m
+        };
+        let (s, t) = closest(Vec3::ZERO, end, qa, qb);
+        let (on_ray, on_seg) = (end * s, qa + (qb - qa) * t);
+        if (on_ray - on_seg).norm() < radius {
+            let d = on_ray.norm();
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, on_seg));
+            }
+        }
+    }
+    if let Some(h) = f.get(JointId::Head) {
+        if j != JointId::Head && j != JointId::Neck {
+            let (s, _) = closest(Vec3::ZERO, end, h, h);
+            if (end * s - h).norm() < cfg.head_radius_m {
+                best = best.or(Some((h.norm(), h)));
+            }
+        }
+    }
+    best.map(|(_, q)| q)
+}
+
+fn mirror(j: JointId) -> JointId {
+    use JointId::*;
+    match j {
+        ShoulderLeft => ShoulderRight,
+        ElbowLeft => ElbowRight,
+        WristLeft => WristRight,
+        HandLeft => HandRight,
+        HandTipLeft => HandTipRight,
+        ThumbLeft => ThumbRight,
+        HipLeft => HipRight,
+        KneeLeft => KneeRight,
+        AnkleLeft => AnkleRight,
+        FootLeft => FootRight,
+        ShoulderRight => ShoulderLeft,
+        ElbowRight => ElbowLeft,
+        WristRight => WristLeft,
+        HandRight => HandLeft,
+        HandTipRight => HandTipLeft,
+        ThumbRight => ThumbLeft,
+        HipRight => HipLeft,
+        KneeRight => KneeLeft,
+        AnkleRight => AnkleLeft,
+        FootRight => FootLeft,
+        other => other,
+    }
+}
+
+/// Simulates the Kinect stream of `truth` (camera space, metres; any joint subset).
+/// Returns one output frame per input frame, `None` where the frame was dropped.
+pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Option<Frame>>> {
+    cfg.validate()?;
+    let mut rng = Rng::new(seed);
+    // This subject's offsets: the calibrated mean plus a per-subject deviation.
+    let offsets: Vec<Vec3> = cfg
+        .joint_offsets_m
+        .iter()
+        .map(|o| {
+            Vec3::from_array(*o)
+                + Vec3::new(rng.normal(), rng.normal(), rng.normal()) * cfg.offset_spread_m
+        })
+        .collect();
+    let rho = cfg.drift_rho;
+    let beta = cfg.drift_smoothing;
+    let innov = (1.0 - rho * rho).sqrt();
+    // Unit-variance AR(1) states and their low-passed drift, started near stationarity.
+    let mut ar = [Vec3::ZERO; N_JOINTS];
+    for a in ar.iter_mut() {
+        *a = Vec3::new(rng.normal(), rng.normal(), rng.normal());
+    }
+    let mut drift = ar;
+    let drift_unit_sd = smoothed_ar_variance(rho, beta).sqrt();
+    let order = parents_first();
+    let mut chain = [Vec3::ZERO; N_JOINTS];
+    let mut occl_err = [Vec3::ZERO; N_JOINTS];
+    let mut jump = [(0usize, Vec3::ZERO); N_JOINTS];
+    let mut swap_left = 0usize;
+    let mut out = Vec::with_capacity(truth.len());
+    let mut frame_axes = [
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+        Vec3::new(0.0, 0.0, -1.0),
+    ];
+    for f in &truth.frames {
+        if let Some(ax) = body_frame(f) {
+            frame_axes = ax;
+        }
+        let [right, up, fwd] = frame_axes;
+        let mut k = Frame::at(f.time);
+        // Mechanism 2: each joint's own smooth drift, summed down the tree (parents first).
+        for j in order {
+            let i = j.index();
+            let g = Vec3::new(rng.normal(), rng.normal(), rng.normal());
+            ar[i] = ar[i] * rho + g * innov;
+            drift[i] = drift[i] * beta + ar[i] * (1.0 - beta);
+            let own = drift[i] * (cfg.drift_m[i] / drift_unit_sd);
+            chain[i] = own + j.parent().map_or(Vec3::ZERO, |p| chain[p.index()]);
+        }
+        for j in JointId::ALL {
+            let Some(p) = f.get(j) else { continue };
+            let i = j.index();
+            let depth_scale = (p.z.abs().max(0.5) / 2.5).powf(cfg.depth_exponent);
+            let white = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * cfg.jitter_m[i];
+            // Mechanism 1: the joint-definition offset in the body frame.
+            let o = offsets[i];
+            let offset = right * o.x + up * o.y + fwd * o.z;
+            let mut q = p + offset + (chain[i] + white) * depth_scale;
+            // Mechanism 3: occlusion.
+            let mut state = TrackingState::Tracked;
+            if let Some(occ) = occluder(f, j, cfg) {
+                state = TrackingState::Inferred;
+                let step =
+                    Vec3::new(rng.normal(), rng.normal(), rng.normal()) * cfg.occluded_drift_m;
+                occl_err[i] += step;
+                occl_err[i] = occl_err[i] + ((occ - p) - occl_err[i]) * cfg.occluded_snap;
+            } else {
+                // Recovery: the error decays within a few frames once the joint is seen.
+                occl_err[i] = occl_err[i] * 0.5;
+            }
+            q += occl_err[i];
+            // Mechanism 5: brief jumps.
+            if jump[i].0 == 0 && rng.uniform() < cfg.jump_probability {
+                let dir = Vec3::new(rng.normal(), rng.normal(), rng.normal()).normalized();
+                jump[i] = (1 + (rng.uniform() * 3.0) as usize, dir * cfg.jump_m);
+            }
+            if jump[i].0 > 0 {
+                q += jump[i].1;
+                jump[i].0 -= 1;
+            }
+            k.set(j, q, state);
+        }
+        // Mechanism 4: left/right confusion when side-on or the knees cross.
+        let side_on = fwd.z.abs() < 0.5; // more than 60 degrees from facing the sensor
+        let crossed = match (f.get(JointId::KneeLeft), f.get(JointId::KneeRight)) {
+            (Some(l), Some(r)) => (r - l).dot(right) < 0.0,
+            _ => false,
+        };
+        if swap_left == 0 && (side_on || crossed) && rng.uniform() < cfg.swap_probability {
+            swap_left = cfg.swap_frames;
+        }
+        if swap_left > 0 {
+            let orig = k;
+            for j in JointId::ALL {
+                let m = mirror(j);
+                if m != j && orig.state(m).has_position() {
+                    k.set(j, orig.position(m), TrackingState::Inferred);
+                }
+            }
+            swap_left -= 1;
+        }
+        // Mechanism 6: dropped frames.
+        if rng.uniform() < cfg.drop_probability {
+            out.push(None);
+        } else {
+            out.push(Some(k));
+        }
+    }
+    Ok(out)
+}
+
+/// The 25 joints ordered so that every parent precedes its children.
+pub fn parents_first() -> [JointId; N_JOINTS] {
+    let depth = |j: JointId| {
+        let mut d = 0;
+        let mut p = j.parent();
+        while let Some(q) = p {
+            d += 1;
+            p = q.parent();
+        }
+        d
+    };
+    let mut all = JointId::ALL;
+    all.sort_by_key(|j| depth(*j));
+    all
+}
+
+/// Stationary variance of a unit-variance AR(1) (coefficient ρ) after the one-pole low-pass
+/// with coefficient β: `(1 - β)/(1 + β) (1 + ρβ)/(1 - ρβ)`.
+pub fn smoothed_ar_variance(rho: f64, beta: f64) -> f64 {
+    (1.0 - beta) / (1.0 + beta) * (1.0 + rho * beta) / (1.0 - rho * beta)
+}
+
+/// The simulated stream on the truth's own clock, for training pairs: a dropped frame is
+/// filled by linear interpolation between its kept neighbours (what resampling the real stream
+/// to 30 Hz does), held at the ends.
+pub fn simulate_on_clock(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Sequence> {
+    let frames = simulate(truth, cfg, seed)?;
+    let mut out = Sequence::new(truth.joints, truth.source.clone());
+    out.source.format = "skelfix-simulated-kinect".into();
+    let kept: Vec<usize> = (0..frames.len()).filter(|i| frames[*i].is_some()).collect();
+    if kept.is_empty() {
+        return Err(Error::Data("simulation dropped every frame".into()));
+    }
+    for (i, f) in frames.iter().enumerate() {
+        let frame = match f {
+            Some(f) => *f,
+            None => {
+                let after = kept.iter().position(|&k| k > i);
+                let (a, b) = match after {
+                    Some(0) => (kept[0], kept[0]),
+                    Some(p) => (kept[p - 1], kept[p]),
+                    None => (kept[kept.len() - 1], kept[kept.len() - 1]),
+                };
+                let (fa, fb) = (frames[a].unwrap_or_default(), frames[b].unwrap_or_default());
+                let w = if b > a {
+                    (i - a) as f64 / (b - a) as f64
+                } else {
+                    0.0
+                };
+                let mut g = fa;
+                g.time = truth.frames[i].time;
+                for j in 0..N_JOINTS {
+                    g.positions[j] = fa.positions[j].lerp(fb.positions[j], w);
+                }
+                g
+            }
+        };
+        out.frames.push(frame);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulator::body::Body;
+    use crate::simulator::motion::perform;
+
+    fn clip() -> Sequence {
+        perform("crossing-arms", &Body::from_height(1.75), &mut Rng::new(3)).unwrap()
+    }
+
+    /// Deterministic for a seed, different across seeds, and the error is of Kinect size: a few
+    /// centimetres on average, not millimetres and not decimetres.
+    #[test]
+    fn simulation_is_seeded_and_kinect_sized() {
+        let truth = clip();
+        let cfg = SimConfig::default();
+        let a = simulate(&truth, &cfg, 1).unwrap();
+        assert_eq!(a, simulate(&truth, &cfg, 1).unwrap());
+        assert_ne!(a, simulate(&truth, &cfg, 2).unwrap());
+        let (mut sum, mut n) = (0.0, 0);
+        for (t, f) in truth.frames.iter().zip(&a) {
+            if let Some(k) = f {
+                for j in JointId::ALL {
+                    sum += (k.position(j) - t.position(j)).norm();
+                    n += 1;
+                }
+            }
+        }
+        let mean = sum / n as f64;
+        assert!((0.01..0.12).contains(&mean), "mean error {mean} m");
+    }
+
+    /// Crossing the arms in front of the chest hides part of one arm behind the other: some
+    /// arm joint is occluded then, and none when the arms hang at the sides.
+    #[test]
+    fn crossed_arms_occlude_and_hanging_arms_do_not() {
+        let truth = clip();
+        let cfg = SimConfig {
+            swap_probability: 0.0,
+            ..Default::default()
+        };
+        let inferred = |frames: &[Frame]| {
+            frames
+                .iter()
+                .filter(|f| {
+                    use JointId::*;
+                    [
+                        ElbowLeft, WristLeft, HandLeft, ElbowRight, WristRight, HandRight,
+                    ]
+                    .iter()
+                    .any(|j| occluder(f, *j, &cfg).is_some())
+                })
+                .count()
+        };
+        let n = truth.len();
+        assert!(
+            inferred(&truth.frames[n / 2 - 5..n / 2 + 5]) > 0,
+            "crossed: none hidden"
+        );
+        assert_eq!(inferred(&truth.frames[..5]), 0, "arms down: a wrist hidden");
+    }
+
+    /// Dropped frames are `None` in the stream and interpolated on the clock.
+    #[test]
+    fn dropped_frames_are_gaps_then_filled() {
+        let truth = clip();
+        let cfg = SimConfig {
+            drop_probability: 0.2,
+            ..Default::default()
+        };
+        let s = simulate(&truth, &cfg, 9).unwrap();
+        assert!(s.iter().any(|f| f.is_none()));
+        let c = simulate_on_clock(&truth, &cfg, 9).unwrap();
+        assert_eq!(c.len(), truth.len());
+        assert!(c.frames.windows(2).all(|w| w[1].time > w[0].time));
+    }
+
+    /// The closed-form variance of the low-passed AR(1) matches a long seeded run (2%).
+    #[test]
+    fn smoothed_drift_variance_matches_a_run() {
+        let (rho, beta): (f64, f64) = (0.9, 0.7);
+        let mut rng = Rng::new(3);
+        let (mut x, mut y, mut s, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for t in 0..200_000 {
+            x = rho * x + (1.0 - rho * rho).sqrt() * rng.normal();
+            y = beta * y + (1.0 - beta) * x;
+            if t > 1000 {
+                s += y * y;
+                n += 1.0;
+            }
+        }
+        let want = smoothed_ar_variance(rho, beta);
+        assert!((s / n / want - 1.0).abs() < 0.02, "{} vs {want}", s / n);
+    }
+
+    #[test]
+    fn bad_config_is_named() {
+        let cfg = SimConfig {
+            drift_rho: 1.5,
+            ..Default::default()
+        };
+        let e = simulate(&clip(), &cfg, 1).unwrap_err().to_string();
+        assert!(e.contains("drift_rho") && e.contains("1.5"), "{e}");
+    }
+}
+
+/// Where the virtual sensor stands relative to a mocap clip in its own world frame (y up).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Placement {
+    /// Horizontal distance from the subject's mean position (m).
+    pub distance_m: f64,
+    /// Sensor height above the floor (the clip's lowest joint), m.
+    pub height_m: f64,
+}
+
+impl Default for Placement {
+    /// About 3 m away and 1.3 m high, facing the subject (the paper's setting, Sec. 6.1).
+    fn default() -> Self {
+        Placement {
+            distance_m: 3.0,
+            height_m: 1.3,
+        }
+    }
+}
+
+/// Re-expresses a y-up world-frame clip in the camera space of a sensor placed in front of the
+/// subject (facing the way the body faces in the first frame that shows it), looking
+/// horizontally at the subject's mean position.
+pub fn place_camera(world: &Sequence, p: &Placement) -> Result<Sequence> {
+    let mut floor = f64::INFINITY;
+    let (mut centre, mut n) = (Vec3::ZERO, 0.0);
+    for f in &world.frames {
+        for j in JointId::ALL {
+            if let Some(q) = f.get(j) {
+                floor = floor.min(q.y);
+            }
+        }
+        if let Some(q) = f
+            .get(JointId::SpineBase)
+            .or_else(|| f.get(JointId::SpineMid))
+        {
+            centre += q;
+            n += 1.0;
+        }
+    }
+    if n == 0.0 {
+        return Err(Error::Data(
+            "placing the sensor needs SpineBase or SpineMid in some frame".into(),
+        ));
+    }
+    centre = centre * (1.0 / n);
+    let facing = world
+        .frames
+        .iter()
+        .find_map(body_frame)
+        .map(|[_, _, fwd]| fwd)
+        .unwrap_or(Vec3::new(0.0, 0.0, 1.0));
+    let flat = Vec3::new(facing.x, 0.0, facing.z);
+    let flat = if flat.norm() < 1e-6 {
+        Vec3::new(0.0, 0.0, 1.0)
+    } else {
+        flat.normalized()
+    };
+    let sensor = Vec3::new(centre.x, floor + p.height_m, centre.z) + flat * p.distance_m;
+    // Camera axes: z from the sensor toward the subject, y up, x = y x z (the sensor's left).
+    let z = flat * -1.0;
+    let y = Vec3::new(0.0, 1.0, 0.0);
+    let x = y.cross(z);
+    let mut out = world.clone();
+    for f in &mut out.frames {
+        for q in f.positions.iter_mut() {
+            let d = *q - sensor;
+            *q = Vec3::new(d.dot(x), d.dot(y), d.dot(z));
+        }
+        for j in JointId::ALL {
+            if !f.state(j).has_position() {
+                f.clear(j);
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod placement_tests {
+    use super::*;
+    use crate::simulator::body::Body;
+    use crate::simulator::motion::perform;
+
+    /// A clip turned away and moved in its world frame lands about 3 m in front of the sensor,
+    /// facing it, with the floor 1.3 m below the sensor.
+    #[test]
+    fn placed_clip_faces_the_sensor_at_three_metres() {
+        let clip = perform("bowing", &Body::from_height(1.8), &mut Rng::new(2)).unwrap();
+        let mut world = clip.clone();
+        // Turn 90 degrees about y and move it.
+        world.map_positions(|p| Vec3::new(p.z + 5.0, p.y + 1.3, -p.x - 2.0));
+        let cam = place_camera(&world, &Placement::default()).unwrap();
+        let f = &cam.frames[0];
+        let base = f.position(JointId::SpineBase);
+        assert!(
+            (base.z - 3.0).abs() < 0.05 && base.x.abs() < 0.05,
+            "{base:?}"
+        );
+        let [_, _, fwd] = body_frame(f).unwrap();
+        assert!(fwd.z < -0.95, "faces the sensor: {fwd:?}");
+        let low = f
+            .positions
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::INFINITY, f64::min);
+        assert!((low + 1.3).abs() < 0.05, "floor at {low}");
+    }
+}

@@ -1,0 +1,9 @@
+//! A Kinect-error simulator, so users without a mocap lab can train: built-in ground-truth
+//! motion ([`motion`], on a parametric [`body`]), and a model of what a Kinect v2 reports for it
+//! ([`kinect`]).
+
+pub mod body;
+pub mod calibrate;
+pub mod demo;
+pub mod kinect;
+pub mod motion;
