@@ -2,6 +2,7 @@
 
 mod bench;
 mod dataset;
+mod demo;
 mod eval;
 mod inspect;
 mod progress;
@@ -43,6 +44,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Simulate a Kinect from mocap; `calibrate` and `check` it against real pairs.
     Simulate(simulate::SimulateArgs),
+    /// The whole pipeline with no data: synthetic motion, simulated Kinect, training, report.
+    Demo(demo::DemoArgs),
 }
 
 fn main() {
@@ -57,6 +60,7 @@ fn main() {
         Command::Refine(a) => eval::refine(a),
         Command::Report(a) => report::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Demo(a) => demo::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -165,3 +165,31 @@ fn refine_with_a_baseline_needs_no_model() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--model"));
 }
+
+/// The fresh-machine path, end to end and offline: `demo --quick` generates motion, simulates
+/// the Kinect, trains, evaluates every tracker and baseline and writes the report with its
+/// figures.
+#[test]
+fn quick_demo_writes_the_report() {
+    let dir = tmp("demo");
+    let o = bin()
+        .args(["demo", "--quick", "-o"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let md = std::fs::read_to_string(dir.join("report/report.md")).unwrap();
+    for method in ["| sknnkf |", "| holt-gesture |", "| one-euro-tuned |"] {
+        assert!(md.contains(method), "{method} missing from the report");
+    }
+    for fig in ["ape", "aje", "pareto", "skeletons", "jerk_histogram_paper"] {
+        let png = std::fs::read(dir.join(format!("report/figures/{fig}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG", "{fig}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
