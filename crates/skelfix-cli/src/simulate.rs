@@ -27,6 +27,95 @@ pub enum SimulateCommand {
     Calibrate(CalibrateArgs),
     /// Compare simulated and real Kinect on the test subjects, statistic by statistic.
     Check(CheckArgs),
+    /// Train on simulated pairs only, evaluate on the real test subjects' Kinect.
+    Transfer(TransferArgs),
+    /// Joint speed and jerk of the built-in motion against real mocap clips.
+    MotionCheck(MotionCheckArgs),
+}
+
+#[derive(Args)]
+pub struct TransferArgs {
+    /// The real paired dataset: its training and validation subjects' mocap is simulated, its
+    /// test subjects stay real.
+    #[arg(long)]
+    pub dataset: PathBuf,
+    /// A folder of BVH clips simulated as extra training data (e.g. ../shared/data/mocap-clips).
+    #[arg(long)]
+    pub clips: Option<PathBuf>,
+    /// A model trained on the real pairs (same preset), to compute the share recovered.
+    #[arg(long)]
+    pub real_model: Option<PathBuf>,
+    #[arg(long, default_value = "fast")]
+    pub preset: String,
+    #[arg(short, long)]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+#[derive(Args)]
+pub struct MotionCheckArgs {
+    /// A folder of BVH clips (searched recursively).
+    #[arg(long)]
+    pub clips: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Every `.bvh` under `dir`, sorted.
+fn bvh_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("bvh")) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A clip at 30 Hz in a sensor's camera space, or why not.
+fn clip_in_camera(path: &Path) -> Result<Sequence> {
+    let seq = skelfix::io::read(path, &Default::default())?;
+    let seq = skelfix::skeleton::resample(&seq, &Default::default())?;
+    Ok(place_camera(&seq, &Placement::default())?)
+}
+
+/// Speed (m/s) and jerk (m/s^3) percentiles over the paper's joints.
+fn motion_stats(seqs: &[Sequence]) -> Vec<(String, f64)> {
+    use skelfix::skeleton::PAPER_JOINTS;
+    let (mut speed, mut jerk) = (Vec::new(), Vec::new());
+    for s in seqs {
+        let dt = 1.0 / s.rate().unwrap_or(30.0);
+        for j in PAPER_JOINTS {
+            for w in s.frames.windows(4) {
+                if let (Some(a), Some(b), Some(c), Some(d)) =
+                    (w[0].get(j), w[1].get(j), w[2].get(j), w[3].get(j))
+                {
+                    speed.push((d - c).norm() / dt);
+                    jerk.push((d - c * 3.0 + b * 3.0 - a).norm() / dt.powi(3));
+                }
+            }
+        }
+    }
+    let p = |v: &mut Vec<f64>, q| skelfix::math::percentile(v, q).unwrap_or(f64::NAN);
+    vec![
+        ("joint speed median (m/s)".into(), p(&mut speed, 50.0)),
+        ("joint speed p95 (m/s)".into(), p(&mut speed, 95.0)),
+        ("joint jerk median (m/s^3)".into(), p(&mut jerk, 50.0)),
+        ("joint jerk p95 (m/s^3)".into(), p(&mut jerk, 95.0)),
+    ]
 }
 
 #[derive(Args)]
@@ -133,6 +222,49 @@ pub fn run(a: SimulateArgs) -> Result<()> {
                     r.ratio()
                 );
             }
+            // The truth the simulation starts from has its own bone-length variation (marker-
+            // based joint centres move with the pose); the simulated stream cannot go below it.
+            let cvs: Vec<f64> = test
+                .iter()
+                .flat_map(|r| skelfix::metrics::bone_stats(&r.mocap))
+                .map(|b| b.cv)
+                .filter(|v| v.is_finite())
+                .collect();
+            println!(
+                "(the mocap itself: bone-length CV {:.4})",
+                cvs.iter().sum::<f64>() / cvs.len().max(1) as f64
+            );
+            Ok(())
+        }
+        Some(SimulateCommand::Transfer(t)) => transfer(t),
+        Some(SimulateCommand::MotionCheck(m)) => {
+            let mut clips = Vec::new();
+            for f in bvh_files(&m.clips) {
+                match clip_in_camera(&f) {
+                    Ok(s) => clips.push(s),
+                    Err(e) => eprintln!("skipping {}: {e:#}", f.display()),
+                }
+            }
+            let mut rng = skelfix::rng::Rng::new(m.seed);
+            let mut generated = Vec::new();
+            for _ in 0..3 {
+                let body = skelfix::simulator::body::Body::random(&mut rng);
+                for a in skelfix::simulator::motion::ACTIVITIES {
+                    generated.push(skelfix::simulator::motion::perform(a, &body, &mut rng)?);
+                }
+            }
+            println!(
+                "built-in motion (3 subjects x 11 activities) against {} real mocap clips",
+                clips.len()
+            );
+            println!("| statistic | real clips | built-in | ratio |");
+            println!("|---|---|---|---|");
+            for ((name, real), (_, gen)) in motion_stats(&clips)
+                .into_iter()
+                .zip(motion_stats(&generated))
+            {
+                println!("| {name} | {real:.3} | {gen:.3} | {:.2} |", gen / real);
+            }
             Ok(())
         }
         None => {
@@ -167,4 +299,133 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn transfer(t: TransferArgs) -> Result<()> {
+    use skelfix::dataset::store::{self, Header};
+    use skelfix::simulator::kinect::simulate_on_clock;
+    use skelfix::skeleton::PAPER_JOINTS;
+    let ds =
+        dataset::load(&t.dataset).with_context(|| format!("loading {}", t.dataset.display()))?;
+    let cfg = load_params(t.params.as_deref())?;
+    let mut infos = Vec::new();
+    let mut pairs = Vec::new();
+    let mut n_sim = 0;
+    for (i, r) in ds.reps.iter().enumerate() {
+        let kinect = if r.info.split == Split::Test {
+            r.kinect.clone()
+        } else {
+            n_sim += 1;
+            let mut k = simulate_on_clock(&r.mocap, &cfg, t.seed.wrapping_add(i as u64))?;
+            k.joints = r.mocap.joints;
+            k
+        };
+        infos.push(r.info.clone());
+        pairs.push((kinect, r.mocap.clone()));
+    }
+    let mut n_clips = 0;
+    if let Some(dir) = &t.clips {
+        for (i, f) in bvh_files(dir).iter().enumerate() {
+            let mocap = match clip_in_camera(f) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("skipping {}: {e:#}", f.display());
+                    continue;
+                }
+            };
+            let kinect = simulate_on_clock(&mocap, &cfg, t.seed.wrapping_add(100_000 + i as u64))?;
+            let mut info = ds.reps[0].info.clone();
+            info.id = format!("clip{i:03}");
+            info.exercise = 100 + i as u32;
+            info.subject = 100 + i as u32;
+            info.repetition = 1;
+            info.split = Split::Train;
+            info.n_frames = mocap.len();
+            infos.push(info);
+            pairs.push((kinect, mocap));
+            n_clips += 1;
+        }
+    }
+    let ds_dir = t.out.join("dataset");
+    std::fs::create_dir_all(&ds_dir)?;
+    let header = Header {
+        format_version: store::FORMAT_VERSION,
+        joints: PAPER_JOINTS.to_vec(),
+        frame_rate_hz: 30.0,
+        reps: infos,
+        config: serde_json::json!({"simulated_from": t.dataset.display().to_string()}),
+    };
+    store::write(&ds_dir, &header, &pairs)?;
+    println!(
+        "simulated {n_sim} training/validation repetitions and {n_clips} clips; the test split stays real"
+    );
+    let model_dir = t.out.join("model");
+    crate::train::run(crate::train::TrainArgs {
+        dataset: ds_dir.clone(),
+        model: model_dir.clone(),
+        preset: t.preset.clone(),
+        only: None,
+        optimizer: None,
+        iterations: None,
+        max_seconds: None,
+        threads: 0,
+        seed: None,
+        augment: None,
+        root: None,
+    })?;
+    let sim_ds = dataset::load(&ds_dir)?;
+    let methods = ["kinect", "pdrnn", "kf", "sknnkf"];
+    let eval =
+        |model_path: &Path, d: &skelfix::dataset::PairedDataset| -> Result<Vec<(f64, f64)>> {
+            let model = skelfix::refine::drnn::Model::load(model_path)?;
+            let fd = crate::eval::fusion_data(model_path, &model, Some(d))?;
+            let r = skelfix::experiment::evaluate(
+                d,
+                &model,
+                &fd,
+                &methods,
+                Split::Test,
+                &Default::default(),
+                &mut |_, _, _| {},
+            )?;
+            Ok(r.methods
+                .iter()
+                .map(|m| (m.metrics.ape_m, m.metrics.aje_m_per_frame3))
+                .collect())
+        };
+    let sim = eval(&model_dir, &sim_ds)?;
+    let real = match &t.real_model {
+        Some(m) => Some(eval(m, &ds)?),
+        None => None,
+    };
+    println!(
+        "real test subjects' Kinect; trained on simulated pairs{}",
+        if real.is_some() {
+            " vs on real pairs"
+        } else {
+            ""
+        }
+    );
+    println!("| method | APE mm (sim-trained) | AJE (sim-trained) | APE mm (real-trained) | AJE (real-trained) | APE gain recovered | AJE gain recovered |");
+    println!("|---|---|---|---|---|---|---|");
+    let (k_ape, k_aje) = sim[0];
+    for (i, m) in methods.iter().enumerate() {
+        let (sa, sj) = sim[i];
+        let (ra, rj) = real.as_ref().map_or((f64::NAN, f64::NAN), |r| r[i]);
+        let share = |k: f64, s: f64, r: f64| {
+            if (k - r).abs() > 1e-9 && r.is_finite() {
+                format!("{:.0}%", 100.0 * (k - s) / (k - r))
+            } else {
+                "–".into()
+            }
+        };
+        println!(
+            "| {m} | {:.1} | {sj:.5} | {:.1} | {rj:.5} | {} | {} |",
+            sa * 1000.0,
+            ra * 1000.0,
+            share(k_ape, sa, ra),
+            share(k_aje, sj, rj)
+        );
+    }
+    Ok(())
 }

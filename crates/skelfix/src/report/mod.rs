@@ -146,6 +146,20 @@ fn f5(v: f64) -> String {
     }
 }
 
+/// A value with the decimals its size needs (0.00035, 0.0213, 31.99).
+fn sig(v: f64) -> String {
+    let a = v.abs();
+    if a >= 10.0 {
+        format!("{v:.1}")
+    } else if a >= 0.1 {
+        format!("{v:.3}")
+    } else if a >= 0.01 {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.5}")
+    }
+}
+
 fn kind(name: &str) -> &'static str {
     if TRACKERS.contains(&name) {
         if name == "kinect" {
@@ -407,7 +421,13 @@ fn find<'a>(ms: &'a [MethodResult], name: &str) -> Option<&'a MethodResult> {
 /// baseline beats every paper tracker there.
 fn verdicts(ms: &[MethodResult]) -> Vec<String> {
     type Get = fn(&MethodResult) -> f64;
-    let metrics: [(&str, Get, bool, &str); 6] = [
+    let metrics: [(&str, Get, bool, &str); 7] = [
+        (
+            "APE + 8 AJE (m; the baselines' tuning objective)",
+            |m| m.metrics.ape_m + 8.0 * m.metrics.aje_m_per_frame3,
+            true,
+            "",
+        ),
         ("APE", |m| m.metrics.ape_m * 1000.0, true, "mm"),
         ("AJE", |m| m.metrics.aje_m_per_frame3, true, "m/frame^3"),
         (
@@ -441,14 +461,14 @@ fn verdicts(ms: &[MethodResult]) -> Vec<String> {
             .reduce(|a, b| if better(get(b), get(a)) { b } else { a });
         let s = match best_tracker {
             Some(t) if !TRACKERS.contains(&best.name.as_str()) => format!(
-                "**{label}: a classic filter wins.** {} reaches {:.4} {unit} against the best paper tracker's {:.4} ({}); its APE is {} mm.",
+                "**{label}: a classic filter wins.** {} reaches {} {unit} against the best paper tracker's {} ({}); its APE is {} mm.",
                 best.name,
-                get(best),
-                get(t),
+                sig(get(best)),
+                sig(get(t)),
                 t.name,
                 mm(best.metrics.ape_m)
             ),
-            _ => format!("{label}: best is {} ({:.4} {unit}).", best.name, get(best)),
+            _ => format!("{label}: best is {} ({} {unit}).", best.name, sig(get(best))),
         };
         out.push(s);
     }

@@ -155,6 +155,8 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
     let mut jerk: Vec<Vec<f64>> = vec![Vec::new(); N_JOINTS];
     let mut own = [0.0; N_JOINTS];
     let mut own_n = [0usize; N_JOINTS];
+    // The same difference's variance along the bone (parent to joint).
+    let mut own_along = [0.0; N_JOINTS];
     for r in reps {
         let all: Vec<Vec<Option<Vec3>>> = JointId::ALL
             .iter()
@@ -185,11 +187,18 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
                 }
             }
             if let Some(p) = j.parent() {
-                for (a, b) in res.iter().zip(&all[p.index()]) {
+                for (t, (a, b)) in res.iter().zip(&all[p.index()]).enumerate() {
                     if let (Some(a), Some(b)) = (a, b) {
                         let d = *a - *b;
                         own[i] += d.dot(d) / 3.0;
                         own_n[i] += 1;
+                        let m = &r.mocap.frames[t];
+                        if let (Some(pj), Some(pp)) = (m.get(j), m.get(p)) {
+                            let bone = (pj - pp).normalized();
+                            if bone.is_finite() {
+                                own_along[i] += d.dot(bone).powi(2);
+                            }
+                        }
                     }
                 }
             }
@@ -248,6 +257,7 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
             }
         })
         .collect();
+    let mut shares = Vec::new();
     for &i in &fitted {
         cfg.jitter_m[i] = white[i].sqrt();
         // Own drift: what the parent's residual does not share (the difference also carries
@@ -257,10 +267,24 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
             .map(|p| p.index())
             .filter(|p| fitted.contains(p) && own_n[i] >= 100);
         let own_var = match parent {
-            Some(p) => own[i] / own_n[i] as f64 - white[i] - white[p],
+            Some(p) => {
+                // Per axis: along the bone, and across it (the mean of the two other axes).
+                let n = own_n[i] as f64;
+                let along = own_along[i] / n - white[i] - white[p];
+                let across = (3.0 * own[i] / n - own_along[i] / n) / 2.0 - white[i] - white[p];
+                if along > 0.0 && across > 0.0 {
+                    shares.push((along / across).sqrt());
+                }
+                across
+            }
             None => v_of(i) - white[i],
         };
         cfg.drift_m[i] = own_var.max(0.0).sqrt();
+    }
+    if !shares.is_empty() {
+        cfg.along_bone_share = crate::math::median(&mut shares)
+            .unwrap_or(cfg.along_bone_share)
+            .clamp(0.0, 1.0);
     }
     // Joints the mocap lacks take the mean of the calibrated ones.
     if !fitted.is_empty() {

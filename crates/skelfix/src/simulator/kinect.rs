@@ -51,6 +51,9 @@ pub struct SimConfig {
     pub drift_m: Vec<f64>,
     /// Drift coefficient per frame (0..1).
     pub drift_rho: f64,
+    /// A joint's own drift along its bone, as a share of the drift across it (1 = isotropic;
+    /// fitted by calibration).
+    pub along_bone_share: f64,
     /// The drift then passes a one-pole low-pass `y_t = β y_{t-1} + (1 - β) x_t`: Kinect errors
     /// are smooth from frame to frame (UI-PRMD: median raw jerk 0.0037 m/frame^3, while white
     /// noise of the measured error size would give ten times that), so a plain AR(1), whose
@@ -117,9 +120,9 @@ const DEFAULT_JITTER: [f64; N_JOINTS] = [
 ];
 /// Own drift per joint at 2.5 m (m).
 const DEFAULT_DRIFT: [f64; N_JOINTS] = [
-    0.0142, 0.0111, 0.0047, 0.0080, 0.0119, 0.0154, 0.0145, 0.0169, 0.0145, 0.0167, 0.0207, 0.0169,
-    0.0059, 0.0236, 0.0252, 0.0244, 0.0057, 0.0261, 0.0367, 0.0329, 0.0080, 0.0169, 0.0169, 0.0169,
-    0.0169,
+    0.0142, 0.0116, 0.0055, 0.0077, 0.0128, 0.0161, 0.0146, 0.0168, 0.0143, 0.0172, 0.0195, 0.0168,
+    0.0064, 0.0241, 0.0235, 0.0241, 0.0062, 0.0264, 0.0337, 0.0321, 0.0088, 0.0168, 0.0168, 0.0168,
+    0.0168,
 ];
 
 impl Default for SimConfig {
@@ -130,6 +133,7 @@ impl Default for SimConfig {
             jitter_m: DEFAULT_JITTER.to_vec(),
             drift_m: DEFAULT_DRIFT.to_vec(),
             drift_rho: 0.896,
+            along_bone_share: 0.95,
             drift_smoothing: 0.80,
             depth_exponent: 2.0,
             torso_radius_m: 0.13,
@@ -170,6 +174,7 @@ impl SimConfig {
             }
         };
         p("drift_rho", self.drift_rho)?;
+        p("along_bone_share", self.along_bone_share)?;
         if !(0.0..1.0).contains(&self.drift_smoothing) {
             return Err(Error::config(
                 "drift_smoothing",
@@ -394,7 +399,15 @@ pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Opti
             let g = Vec3::new(rng.normal(), rng.normal(), rng.normal());
             ar[i] = ar[i] * rho + g * innov;
             drift[i] = drift[i] * beta + ar[i] * (1.0 - beta);
-            let own = drift[i] * (cfg.drift_m[i] / drift_unit_sd);
+            let mut own = drift[i] * (cfg.drift_m[i] / drift_unit_sd);
+            if let (Some(p), Some(pos)) = (j.parent(), f.get(j)) {
+                if let Some(pp) = f.get(p) {
+                    let b = (pos - pp).normalized();
+                    if b.is_finite() {
+                        own -= b * ((1.0 - cfg.along_bone_share) * own.dot(b));
+                    }
+                }
+            }
             chain[i] = own + j.parent().map_or(Vec3::ZERO, |p| chain[p.index()]);
         }
         for j in JointId::ALL {

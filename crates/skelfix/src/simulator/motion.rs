@@ -310,6 +310,31 @@ fn min_jerk(u: f64) -> f64 {
 /// before and after.
 pub fn perform(activity: &str, body: &Body, rng: &mut Rng) -> Result<Sequence> {
     let (keys, support) = keyframes(activity, rng)?;
+    // Nobody stands perfectly still: postural sway of the pelvis (about 1 cm) and the trunk,
+    // and slow drift of the arms, as sums of low-frequency sinusoids (0.1-0.6 Hz) with random
+    // phases. Quiet-standing sway is of this order (Winter 1995, "Human balance and posture
+    // control during standing and walking").
+    let mut waves = |amp: f64| -> [(f64, f64, f64); 3] {
+        std::array::from_fn(|_| {
+            (
+                amp * (0.5 + rng.uniform()) / 2.0,
+                0.1 + 0.5 * rng.uniform(),
+                2.0 * PI * rng.uniform(),
+            )
+        })
+    };
+    let sway = [
+        waves(0.01),
+        waves(0.01),
+        waves(0.02),
+        waves(0.04),
+        waves(0.04),
+    ];
+    let at = |w: &[(f64, f64, f64); 3], t: f64| {
+        w.iter()
+            .map(|(a, f, ph)| a * (2.0 * PI * f * t + ph).sin())
+            .sum::<f64>()
+    };
     let hold = 0.5;
     let end = keys.last().map_or(0.0, |k| k.0) + 2.0 * hold;
     let n = (end * RATE).round() as usize;
@@ -335,6 +360,12 @@ pub fn perform(activity: &str, body: &Body, rng: &mut Rng) -> Result<Sequence> {
                 .lerp(&w[1].1, min_jerk((u - w[0].0) / (w[1].0 - w[0].0))),
             None => keys[keys.len() - 1].1,
         };
+        let mut pose = pose;
+        pose.pelvis[0] += at(&sway[0], t);
+        pose.pelvis[2] += at(&sway[1], t);
+        pose.trunk_flexion += at(&sway[2], t);
+        pose.left_arm.elevation += at(&sway[3], t);
+        pose.right_arm.elevation += at(&sway[4], t);
         let mut f = pose_frame(body, &pose, t);
         // Support: shift the body vertically onto the floor or the seat.
         let lift = match support {
