@@ -512,9 +512,8 @@ fn document(report: &EvalReport, prov: &Provenance, figs: &[FigureFile]) -> Vec<
         "worst-10% APE mm",
         "us/frame",
     ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    .map(String::from)
+    .to_vec();
     let rows = ms
         .iter()
         .map(|m| {
@@ -577,9 +576,8 @@ fn document(report: &EvalReport, prov: &Provenance, figs: &[FigureFile]) -> Vec<
             "paper vs Kinect",
             "paper's text",
         ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect(),
+        .map(String::from)
+        .to_vec(),
         rows,
     ));
     b.push(Block::Heading(2, "Where each method wins".into()));
@@ -612,9 +610,8 @@ fn document(report: &EvalReport, prov: &Provenance, figs: &[FigureFile]) -> Vec<
             "runs",
             "parameters",
         ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect(),
+        .map(String::from)
+        .to_vec(),
         rows,
     ));
     b.push(Block::Heading(2, "Per exercise".into()));

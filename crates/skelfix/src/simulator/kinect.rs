@@ -325,33 +325,6 @@ pub fn occluder(f: &Frame, j: JointId, cfg: &SimConfig) -> Option<Vec3> {
     best.map(|(_, q)| q)
 }
 
-fn mirror(j: JointId) -> JointId {
-    use JointId::*;
-    match j {
-        ShoulderLeft => ShoulderRight,
-        ElbowLeft => ElbowRight,
-        WristLeft => WristRight,
-        HandLeft => HandRight,
-        HandTipLeft => HandTipRight,
-        ThumbLeft => ThumbRight,
-        HipLeft => HipRight,
-        KneeLeft => KneeRight,
-        AnkleLeft => AnkleRight,
-        FootLeft => FootRight,
-        ShoulderRight => ShoulderLeft,
-        ElbowRight => ElbowLeft,
-        WristRight => WristLeft,
-        HandRight => HandLeft,
-        HandTipRight => HandTipLeft,
-        ThumbRight => ThumbLeft,
-        HipRight => HipLeft,
-        KneeRight => KneeLeft,
-        AnkleRight => AnkleLeft,
-        FootRight => FootLeft,
-        other => other,
-    }
-}
-
 /// Simulates the Kinect stream of `truth` (camera space, metres; any joint subset).
 /// Returns one output frame per input frame, `None` where the frame was dropped.
 pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Option<Frame>>> {
@@ -455,7 +428,7 @@ pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Opti
         if swap_left > 0 {
             let orig = k;
             for j in JointId::ALL {
-                let m = mirror(j);
+                let m = j.mirror();
                 if m != j && orig.state(m).has_position() {
                     k.set(j, orig.position(m), TrackingState::Inferred);
                 }

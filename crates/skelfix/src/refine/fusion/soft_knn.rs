@@ -500,6 +500,10 @@ mod tests {
     use super::*;
     use crate::rng::Rng;
 
+    fn sq_dist64(a: &PoseVector, b: &PoseVector) -> f64 {
+        a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+    }
+
     fn random_poses(n: usize, rng: &mut Rng) -> Vec<PoseVector> {
         (0..n)
             .map(|_| {
@@ -528,13 +532,7 @@ mod tests {
                 got.sort();
                 let mut want = oracle.clone();
                 want.sort();
-                let d = |i: usize| {
-                    keys[i]
-                        .iter()
-                        .zip(&q)
-                        .map(|(a, b)| (a - b) * (a - b))
-                        .sum::<f64>()
-                };
+                let d = |i: usize| sq_dist64(&keys[i], &q);
                 let kth = d(*oracle.last().unwrap());
                 assert_eq!(got.len(), k);
                 assert!(got.iter().all(|&i| d(i) <= kth * (1.0 + 1e-4)), "k = {k}");
@@ -577,13 +575,7 @@ mod tests {
                 let mut got: Vec<usize> = index.knn(&q, k).iter().map(|&i| i as usize).collect();
                 got.sort();
                 let oracle = knn_linear_scan(&keys, &q, k);
-                let d = |i: usize| {
-                    keys[i]
-                        .iter()
-                        .zip(&q)
-                        .map(|(a, b)| (a - b) * (a - b))
-                        .sum::<f64>()
-                };
+                let d = |i: usize| sq_dist64(&keys[i], &q);
                 let kth = d(*oracle.last().unwrap());
                 assert_eq!(got.len(), k, "step {step}");
                 assert!(
