@@ -30,29 +30,9 @@ pub struct ReportArgs {
     pub skeleton_exercises: usize,
 }
 
-/// The source revision: `git rev-parse HEAD` of the working directory, marked `-dirty` when
-/// tracked files have changes; "unknown" outside a repository.
+/// The source revision this binary was built from (embedded by `build.rs`).
 pub fn git_revision() -> String {
-    let run = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match run(&["rev-parse", "HEAD"]) {
-        Some(rev) => {
-            let dirty = run(&["status", "--porcelain", "--untracked-files=no"])
-                .is_some_and(|s| !s.is_empty());
-            if dirty {
-                format!("{rev}-dirty")
-            } else {
-                rev
-            }
-        }
-        None => "unknown".into(),
-    }
+    env!("SKELFIX_GIT_REVISION").to_string()
 }
 
 /// FNV-1a 64 over the model's files (model.json, then the weights), hex.

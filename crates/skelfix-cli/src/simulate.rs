@@ -53,6 +53,9 @@ pub struct TransferArgs {
     pub params: Option<PathBuf>,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Simulated Kinect copies of each training and validation repetition (different seeds).
+    #[arg(long, default_value_t = 1)]
+    pub copies: usize,
 }
 
 #[derive(Args)]
@@ -312,16 +315,22 @@ fn transfer(t: TransferArgs) -> Result<()> {
     let mut pairs = Vec::new();
     let mut n_sim = 0;
     for (i, r) in ds.reps.iter().enumerate() {
-        let kinect = if r.info.split == Split::Test {
-            r.kinect.clone()
-        } else {
+        if r.info.split == Split::Test {
+            infos.push(r.info.clone());
+            pairs.push((r.kinect.clone(), r.mocap.clone()));
+            continue;
+        }
+        for c in 0..t.copies.max(1) {
             n_sim += 1;
-            let mut k = simulate_on_clock(&r.mocap, &cfg, t.seed.wrapping_add(i as u64))?;
+            let seed = t.seed.wrapping_add((i * 1000 + c) as u64);
+            let mut k = simulate_on_clock(&r.mocap, &cfg, seed)?;
             k.joints = r.mocap.joints;
-            k
-        };
-        infos.push(r.info.clone());
-        pairs.push((kinect, r.mocap.clone()));
+            let mut info = r.info.clone();
+            info.repetition += 1000 * c as u32;
+            info.id = format!("{}_sim{c}", info.id);
+            infos.push(info);
+            pairs.push((k, r.mocap.clone()));
+        }
     }
     let mut n_clips = 0;
     if let Some(dir) = &t.clips {
