@@ -153,6 +153,8 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
     let mut cov = vec![[0.0; 2]; N_JOINTS];
     let mut cn = vec![[0usize; 2]; N_JOINTS];
     let mut jerk: Vec<Vec<f64>> = vec![Vec::new(); N_JOINTS];
+    // Norms of the residual's third difference, all joints pooled: the tail is the glitches.
+    let mut jerk_norms: Vec<f64> = Vec::new();
     let mut own = [0.0; N_JOINTS];
     let mut own_n = [0usize; N_JOINTS];
     // The same difference's variance along the bone (parent to joint).
@@ -184,6 +186,7 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
                 if let (Some(a), Some(b), Some(c), Some(d)) = (w[0], w[1], w[2], w[3]) {
                     let j3 = d - c * 3.0 + b * 3.0 - a;
                     jerk[i].extend([j3.x.abs(), j3.y.abs(), j3.z.abs()]);
+                    jerk_norms.push(j3.norm());
                 }
             }
             if let Some(p) = j.parent() {
@@ -285,6 +288,45 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
         cfg.along_bone_share = crate::math::median(&mut shares)
             .unwrap_or(cfg.along_bone_share)
             .clamp(0.0, 1.0);
+    }
+    // Mechanism 5, brief jumps, from the tail of the third difference: a jump of size s shows
+    // as four large third differences (s, 3s, 3s, s) where it starts and four where it ends,
+    // so with a tail share f above five times the median, the jump rate per joint and frame is
+    // about f / 8, and the size about the tail's median over 2 (the weights' mean).
+    if jerk_norms.len() > 1000 {
+        let med = crate::math::median(&mut jerk_norms).unwrap_or(0.0);
+        let tail: Vec<f64> = jerk_norms
+            .iter()
+            .copied()
+            .filter(|v| *v > 5.0 * med)
+            .collect();
+        if !tail.is_empty() && med > 0.0 {
+            let mut tail = tail;
+            cfg.jump_probability = (tail.len() as f64 / jerk_norms.len() as f64 / 8.0).min(0.05);
+            cfg.jump_m = crate::math::median(&mut tail).unwrap_or(cfg.jump_m) / 2.0;
+        }
+    }
+    // The tree model must give each joint its measured variance: summing the own drifts down
+    // the tree overshoots where neighbouring residuals are anti-correlated, so one factor
+    // scales every own drift until the summed variance over the fitted joints matches.
+    let implied = |cfg: &SimConfig, i: usize| {
+        let mut v = cfg.jitter_m[i].powi(2);
+        let mut j = Some(JointId::ALL[i]);
+        while let Some(q) = j {
+            v += cfg.drift_m[q.index()].powi(2);
+            j = q.parent();
+        }
+        v
+    };
+    let (measured, modelled): (f64, f64) = fitted
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &i| (a + v_of(i), b + implied(&cfg, i)));
+    let white_sum: f64 = fitted.iter().map(|&i| white[i]).sum();
+    if modelled > white_sum && measured > white_sum {
+        let k = ((measured - white_sum) / (modelled - white_sum)).sqrt();
+        for &i in &fitted {
+            cfg.drift_m[i] *= k;
+        }
     }
     // Joints the mocap lacks take the mean of the calibrated ones.
     if !fitted.is_empty() {
