@@ -53,8 +53,9 @@ pub struct TransferArgs {
     pub params: Option<PathBuf>,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Simulated Kinect copies of each training and validation repetition (different seeds).
-    #[arg(long, default_value_t = 1)]
+    /// Simulated Kinect copies of each training and validation repetition (different seeds):
+    /// the simulator can draw as many as wanted, the real set has one.
+    #[arg(long, default_value_t = 2)]
     pub copies: usize,
 }
 
