@@ -68,17 +68,9 @@ pub fn run(a: DemoArgs) -> Result<()> {
     }
     println!("[2/3] training (fast preset)");
     crate::train::run(crate::train::TrainArgs {
-        dataset: ds_dir.clone(),
-        model: model_dir.clone(),
-        preset: "fast".into(),
-        only: None,
-        optimizer: None,
         iterations: a.quick.then_some(1),
-        max_seconds: None,
-        threads: 0,
-        seed: None,
         augment: a.quick.then_some(0),
-        root: None,
+        ..crate::train::TrainArgs::preset(ds_dir.clone(), model_dir.clone(), "fast")
     })?;
     println!("[3/3] evaluating every tracker and baseline, writing the report");
     crate::report::run(crate::report::ReportArgs {

@@ -7,9 +7,9 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
 use skelfix::experiment::evaluate;
-use skelfix::refine::baselines::{self, BaselineConfig};
+use skelfix::refine::baselines;
 use skelfix::refine::drnn::Model;
-use skelfix::refine::fusion::{self, FusionData, SoftKnnConfig, TRACKERS};
+use skelfix::refine::fusion::{self, FusionData, SoftKnnConfig};
 use std::path::{Path, PathBuf};
 
 /// The fusion data saved beside the model, or fitted on the dataset (and saved) when absent.
@@ -71,16 +71,6 @@ pub struct EvalArgs {
     pub knn_smoothing: f64,
 }
 
-/// The nine trackers, then the fixed and tuned baselines.
-pub fn all_methods() -> Vec<String> {
-    TRACKERS
-        .iter()
-        .chain(&baselines::BASELINES)
-        .chain(&baselines::TUNED)
-        .map(|s| s.to_string())
-        .collect()
-}
-
 pub fn eval(a: EvalArgs) -> Result<()> {
     let ds =
         dataset::load(&a.dataset).with_context(|| format!("loading {}", a.dataset.display()))?;
@@ -94,7 +84,12 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let split = Split::parse(&a.split)
         .with_context(|| format!("--split {:?}: expected train, valid or test", a.split))?;
     let fd = fusion_data(&a.model, &model, Some(&ds))?;
-    let methods: Vec<String> = a.methods.unwrap_or_else(all_methods);
+    let methods: Vec<String> = a.methods.unwrap_or_else(|| {
+        skelfix::experiment::all_methods()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    });
     let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
     let frame = match a.knn_frame.as_str() {
         "root-relative" => skelfix::refine::fusion::KnnFrame::RootRelative,
@@ -187,26 +182,24 @@ pub fn refine(a: RefineArgs) -> Result<()> {
         Some(d) => Some(dataset::load(d)?),
         None => None,
     };
-    let mut tracker: Box<dyn skelfix::refine::Refiner> =
-        if baselines::BASELINES.contains(&a.method.as_str()) {
-            BaselineConfig::preset(&a.method)?.build(&a.method)?
-        } else if baselines::TUNED.contains(&a.method.as_str()) {
-            let ds = ds
-                .as_ref()
-                .with_context(|| format!("{} is tuned on a dataset: give --dataset", a.method))?;
-            let (r, cfg, _) =
-                skelfix::experiment::build_method(&a.method, ds, None, &SoftKnnConfig::default())?;
-            eprintln!("tuned parameters: {}", serde_json::to_string(&cfg)?);
-            r
-        } else {
-            let m = a
-                .model
-                .as_ref()
-                .with_context(|| format!("tracker {} needs --model", a.method))?;
+    // A tracker needs the model (and its fusion data); baselines need none.
+    let model = match (&a.model, baselines::is_baseline(&a.method)) {
+        (Some(m), false) => {
             let model = Model::load(m)?;
             let fd = fusion_data(m, &model, ds.as_ref())?;
-            fusion::build(&a.method, &model, &fd, &SoftKnnConfig::default())?
-        };
+            Some((model, fd))
+        }
+        _ => None,
+    };
+    let (mut tracker, _, tuning) = skelfix::experiment::build_method(
+        &a.method,
+        ds.as_ref(),
+        model.as_ref().map(|(m, f)| (m, f)),
+        &SoftKnnConfig::default(),
+    )?;
+    if let Some(t) = tuning {
+        eprintln!("tuned parameters: {}", serde_json::to_string(&t.config)?);
+    }
     let mut seq = skelfix::io::read(&a.input, &a.opts.options()?)?;
     // The networks were trained on 30 Hz: resample anything else.
     if let Some(rate) = seq.rate() {

@@ -53,7 +53,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
         .with_context(|| format!("--split {:?}: expected train, valid or test", a.split))?;
     let fd = crate::eval::fusion_data(&a.model, &model, Some(&ds))?;
     let methods: Vec<String> = a.methods.clone().unwrap_or_else(|| {
-        report::all_methods()
+        skelfix::experiment::all_methods()
             .iter()
             .map(|s| s.to_string())
             .collect()

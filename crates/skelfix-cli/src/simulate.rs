@@ -370,19 +370,11 @@ fn transfer(t: TransferArgs) -> Result<()> {
         "simulated {n_sim} training/validation repetitions and {n_clips} clips; the test split stays real"
     );
     let model_dir = t.out.join("model");
-    crate::train::run(crate::train::TrainArgs {
-        dataset: ds_dir.clone(),
-        model: model_dir.clone(),
-        preset: t.preset.clone(),
-        only: None,
-        optimizer: None,
-        iterations: None,
-        max_seconds: None,
-        threads: 0,
-        seed: None,
-        augment: None,
-        root: None,
-    })?;
+    crate::train::run(crate::train::TrainArgs::preset(
+        ds_dir.clone(),
+        model_dir.clone(),
+        &t.preset,
+    ))?;
     let sim_ds = dataset::load(&ds_dir)?;
     let methods = ["kinect", "pdrnn", "kf", "sknnkf"];
     let eval =

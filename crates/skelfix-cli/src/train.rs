@@ -59,6 +59,26 @@ pub struct TrainArgs {
     pub root: Option<String>,
 }
 
+impl TrainArgs {
+    /// `preset` with none of its settings overridden (what the demo and the transfer check
+    /// run).
+    pub fn preset(dataset: PathBuf, model: PathBuf, preset: &str) -> Self {
+        TrainArgs {
+            dataset,
+            model,
+            preset: preset.into(),
+            only: None,
+            optimizer: None,
+            iterations: None,
+            max_seconds: None,
+            threads: 0,
+            seed: None,
+            augment: None,
+            root: None,
+        }
+    }
+}
+
 pub fn run(a: TrainArgs) -> Result<()> {
     let ds = dataset::load(&a.dataset)
         .with_context(|| format!("loading the dataset {}", a.dataset.display()))?;

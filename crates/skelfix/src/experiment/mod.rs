@@ -34,17 +34,32 @@ pub const TUNING_EVALUATIONS: usize = 150;
 /// A built method: the refiner, a baseline's parameters, a tuned baseline's search.
 pub type BuiltMethod = (Box<dyn Refiner>, Option<BaselineConfig>, Option<Tuning>);
 
+/// Every method id: the nine trackers, then the baselines, fixed and tuned.
+pub fn all_methods() -> Vec<&'static str> {
+    fusion::TRACKERS
+        .iter()
+        .chain(&baselines::BASELINES)
+        .chain(&baselines::TUNED)
+        .copied()
+        .collect()
+}
+
 /// Builds method `id`: a tracker (needs the model and its fusion data) or a baseline (a tuned
-/// one is first tuned on `ds`'s validation split).
+/// one is first tuned on `ds`'s validation split, so needs `ds`).
 pub fn build_method(
     id: &str,
-    ds: &PairedDataset,
+    ds: Option<&PairedDataset>,
     model: Option<(&Model, &FusionData)>,
     knn: &SoftKnnConfig,
 ) -> Result<BuiltMethod> {
     if baselines::is_baseline(id) {
         let start = BaselineConfig::preset(id)?;
         if baselines::TUNED.contains(&id) {
+            let ds = ds.ok_or_else(|| {
+                crate::Error::Data(format!(
+                    "{id} is tuned on a dataset's validation split: give --dataset"
+                ))
+            })?;
             let valid: Vec<_> = ds.split(Split::Valid).collect();
             let t = baselines::tune(&start, &valid, &Objective::default(), TUNING_EVALUATIONS)?;
             return Ok((t.config.build(id)?, Some(t.config.clone()), Some(t)));
@@ -95,7 +110,8 @@ pub fn evaluate(
         .collect();
     let mut out = Vec::new();
     for (mi, id) in methods.iter().enumerate() {
-        let (mut tracker, config, tuning) = build_method(id, ds, Some((model, fusion_data)), knn)?;
+        let (mut tracker, config, tuning) =
+            build_method(id, Some(ds), Some((model, fusion_data)), knn)?;
         let mut acc = Accumulator::default();
         let mut per_ex: BTreeMap<String, Accumulator> = BTreeMap::new();
         let mut times = Vec::new();

@@ -11,7 +11,6 @@ pub mod charts;
 use crate::dataset::{PairedDataset, Split};
 use crate::experiment::{EvalReport, MethodResult};
 use crate::metrics::accuracy::frame_errors;
-use crate::refine::baselines;
 use crate::refine::fusion::TRACKERS;
 use crate::refine::{run, Refiner};
 use crate::skeleton::joints::paper_parent_slots;
@@ -794,16 +793,6 @@ pub fn write(
     .map_err(|e| Error::Data(format!("report JSON: {e}")))?;
     put(dir.join("report.json"), json.as_bytes())?;
     Ok(written)
-}
-
-/// Every method id a full report runs: the nine trackers, then the baselines, fixed and tuned.
-pub fn all_methods() -> Vec<&'static str> {
-    TRACKERS
-        .iter()
-        .chain(&baselines::BASELINES)
-        .chain(&baselines::TUNED)
-        .copied()
-        .collect()
 }
 
 #[cfg(test)]

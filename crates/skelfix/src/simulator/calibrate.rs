@@ -14,17 +14,13 @@
 //! The realism check simulates from the test subjects' mocap and compares, statistic by
 //! statistic, with their real Kinect.
 
-use super::kinect::{body_frame, simulate_on_clock, SimConfig};
+use super::kinect::{body_frame, depth_scale, simulate_on_clock, SimConfig};
 use crate::dataset::PairedRep;
 use crate::math::percentile;
 use crate::metrics::{bone_stats, jerk_norms_per_frame3};
 use crate::skeleton::{JointId, Sequence, TrackingState, N_JOINTS, PAPER_JOINTS};
 use crate::{Error, Result, Vec3};
 use serde::{Deserialize, Serialize};
-
-fn depth_scale(p: Vec3, exponent: f64) -> f64 {
-    (p.z.abs().max(0.5) / 2.5).powf(exponent)
-}
 
 /// Joint `j`'s residual per frame: Kinect minus mocap minus the calibrated offset, divided by
 /// the depth scale, tracked frames only, with the repetition's mean removed.
@@ -45,12 +41,20 @@ fn residuals(r: &PairedRep, j: JointId, cfg: &SimConfig) -> Vec<Option<Vec3>> {
             Some(e * (1.0 / depth_scale(pm, cfg.depth_exponent)))
         })
         .collect();
-    let kept: Vec<Vec3> = res.iter().flatten().copied().collect();
-    if kept.is_empty() {
-        return res;
-    }
-    let mean = kept.iter().fold(Vec3::ZERO, |a, b| a + *b) * (1.0 / kept.len() as f64);
-    res.iter().map(|e| e.map(|e| e - mean)).collect()
+    centred(&res)
+}
+
+/// The mean of some vectors (zero for none).
+fn mean_of<'a>(v: impl ExactSizeIterator<Item = &'a Vec3>) -> Vec3 {
+    let n = v.len().max(1) as f64;
+    v.fold(Vec3::ZERO, |a, b| a + *b) * (1.0 / n)
+}
+
+/// A series with the mean of its present values removed: the in-recording variation.
+fn centred(series: &[Option<Vec3>]) -> Vec<Option<Vec3>> {
+    let kept: Vec<Vec3> = series.iter().flatten().copied().collect();
+    let mean = mean_of(kept.iter());
+    series.iter().map(|e| e.map(|e| e - mean)).collect()
 }
 
 /// Fits [`SimConfig`] on `reps` (the training subjects' pairs); parameters the data cannot
@@ -109,7 +113,7 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
             .iter()
             .filter(|((_, jj), _)| *jj == j)
             .map(|(_, v)| {
-                let m = v.iter().fold(Vec3::ZERO, |a, b| a + *b) * (1.0 / v.len() as f64);
+                let m = mean_of(v.iter());
                 let within = if v.len() > 1 {
                     v.iter().map(|x| (*x - m).dot(*x - m) / 3.0).sum::<f64>()
                         / (v.len() - 1) as f64
@@ -123,7 +127,7 @@ pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
         if means.len() < 2 {
             continue;
         }
-        let grand = means.iter().fold(Vec3::ZERO, |a, b| a + b.0) * (1.0 / means.len() as f64);
+        let grand = mean_of(means.iter().map(|m| &m.0));
         let var_s = means
             .iter()
             .map(|(m, _)| (*m - grand).dot(*m - grand) / 3.0)
@@ -410,12 +414,10 @@ impl StreamStats {
                 self.per_joint[s].1 += 1;
                 self.errors.push(d.norm());
             }
-            let kept: Vec<Vec3> = e.iter().flatten().copied().collect();
-            if kept.len() < 20 {
+            if e.iter().flatten().count() < 20 {
                 continue;
             }
-            let mean = kept.iter().fold(Vec3::ZERO, |a, b| a + *b) * (1.0 / kept.len() as f64);
-            let c: Vec<Option<Vec3>> = e.iter().map(|x| x.map(|x| x - mean)).collect();
+            let c = centred(&e);
             for x in c.iter().flatten() {
                 self.var.0 += x.dot(*x);
                 self.var.1 += 1;

@@ -386,7 +386,7 @@ pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Opti
         for j in JointId::ALL {
             let Some(p) = f.get(j) else { continue };
             let i = j.index();
-            let depth_scale = (p.z.abs().max(0.5) / 2.5).powf(cfg.depth_exponent);
+            let depth_scale = depth_scale(p, cfg.depth_exponent);
             let white = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * cfg.jitter_m[i];
             // Mechanism 1: the joint-definition offset in the body frame.
             let o = offsets[i];
@@ -459,6 +459,11 @@ pub fn parents_first() -> [JointId; N_JOINTS] {
     let mut all = JointId::ALL;
     all.sort_by_key(|j| depth(*j));
     all
+}
+
+/// Noise growth with depth: `(z / 2.5 m)^exponent`, z floored at 0.5 m.
+pub fn depth_scale(p: Vec3, exponent: f64) -> f64 {
+    (p.z.abs().max(0.5) / 2.5).powf(exponent)
 }
 
 /// Stationary variance of a unit-variance AR(1) (coefficient ρ) after the one-pole low-pass
