@@ -7,7 +7,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
 use skelfix::refine::drnn::{Model, NetworkConfig, PdrnnRefiner, TrainedNet, VdrnnRefiner};
-use skelfix::refine::fusion::{self, SoftKnnConfig, TRACKERS};
+use skelfix::refine::fusion::SoftKnnConfig;
+use skelfix::refine::methods::{self, BuildInputs, MethodFamily};
 use skelfix::refine::Refiner;
 use skelfix::rng::Rng;
 use skelfix::skeleton::{Frame, TrackingState, PAPER_JOINTS};
@@ -122,8 +123,18 @@ pub fn run(a: BenchArgs) -> Result<()> {
         );
         println!("| tracker | median (us) | p99 (us) |");
         println!("|---|---|---|");
-        for id in TRACKERS {
-            let mut t = fusion::build(id, &model, &fd, &SoftKnnConfig::default())?;
+        let knn = SoftKnnConfig::default();
+        let inputs = BuildInputs {
+            dataset: Some(&ds),
+            model: Some(&model),
+            fusion: Some(&fd),
+            knn: &knn,
+        };
+        for m in
+            methods::of_family(MethodFamily::Raw).chain(methods::of_family(MethodFamily::Paper))
+        {
+            let id = m.id;
+            let mut t = m.build(inputs)?.refiner;
             let (m, p) = latency(t.as_mut(), &test)?;
             println!("| {id} | {m:.1} | {p:.1} |");
         }

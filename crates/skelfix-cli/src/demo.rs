@@ -70,14 +70,18 @@ pub fn run(a: DemoArgs) -> Result<()> {
     crate::train::run(crate::train::TrainArgs {
         iterations: a.quick.then_some(1),
         augment: a.quick.then_some(0),
-        ..crate::train::TrainArgs::preset(ds_dir.clone(), model_dir.clone(), "fast")
+        ..crate::train::TrainArgs::preset(
+            ds_dir.clone(),
+            model_dir.clone(),
+            skelfix::training::drnn::Preset::Fast,
+        )
     })?;
     println!("[3/3] evaluating every tracker and baseline, writing the report");
     crate::report::run(crate::report::ReportArgs {
         dataset: ds_dir,
         model: model_dir,
         out: report_dir.clone(),
-        split: "test".into(),
+        split: skelfix::dataset::Split::Test,
         methods: None,
         skeleton_exercises: 4,
     })?;

@@ -3,13 +3,13 @@
 
 use crate::inspect::InputArgs;
 use crate::progress::Progress;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
 use skelfix::experiment::evaluate;
-use skelfix::refine::baselines;
 use skelfix::refine::drnn::Model;
-use skelfix::refine::fusion::{self, FusionData, SoftKnnConfig};
+use skelfix::refine::fusion::{FusionData, KnnFrame, KnnTarget, KnnWeighting, SoftKnnConfig};
+use skelfix::refine::methods::{self, BuildInputs};
 use std::path::{Path, PathBuf};
 
 /// The fusion data saved beside the model, or fitted on the dataset (and saved) when absent.
@@ -18,22 +18,58 @@ pub fn fusion_data(
     model: &Model,
     ds: Option<&dataset::PairedDataset>,
 ) -> Result<FusionData> {
-    if model_dir.join(fusion::data::FUSION_JSON).exists() {
-        return Ok(FusionData::load(model_dir)?);
+    Ok(FusionData::load_or_fit(model_dir, model, ds, &mut |m| {
+        eprintln!("{m}")
+    })?)
+}
+
+/// The model in `dir`, or the one shipped inside the tool when none is given.
+pub fn load_model(dir: Option<&Path>) -> Result<Model> {
+    Ok(match dir {
+        Some(d) => Model::load(d)?,
+        None => Model::shipped()?,
+    })
+}
+
+/// A method id, checked against the registry by clap (so `--help` lists them).
+pub fn method_parser() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(methods::ids())
+}
+
+/// The soft-KNN settings of the fused trackers.
+#[derive(Args, Clone)]
+pub struct KnnArgs {
+    /// Soft-KNN neighbours.
+    #[arg(long, default_value_t = 300)]
+    pub k: usize,
+    /// Soft-KNN density threshold.
+    #[arg(long, default_value_t = 0.05)]
+    pub theta: f64,
+    /// Soft-KNN neighbour space: root-relative or absolute (the paper's).
+    #[arg(long, value_enum, default_value_t = KnnFrame::RootRelative)]
+    pub knn_frame: KnnFrame,
+    /// Soft-KNN combination: mean (Eq. 5 as written) or density (weighted by the gate's density).
+    #[arg(long, value_enum, default_value_t = KnnWeighting::Mean)]
+    pub knn_weighting: KnnWeighting,
+    /// Soft-KNN neighbour contribution: correction or pose (Eq. 5 as written).
+    #[arg(long, value_enum, default_value_t = KnnTarget::Correction)]
+    pub knn_target: KnnTarget,
+    /// Soft-KNN offset smoothing gain in (0, 1]; 1 = none.
+    #[arg(long, default_value_t = 0.03)]
+    pub knn_smoothing: f64,
+}
+
+impl KnnArgs {
+    pub fn config(&self) -> SoftKnnConfig {
+        SoftKnnConfig {
+            k: self.k,
+            theta: self.theta,
+            frame: self.knn_frame,
+            weighting: self.knn_weighting,
+            target: self.knn_target,
+            smoothing: self.knn_smoothing,
+        }
     }
-    let Some(ds) = ds else {
-        bail!(
-            "{} has no fusion data: run `skelfix eval` or `skelfix train` with the dataset first",
-            model_dir.display()
-        );
-    };
-    eprintln!(
-        "fitting the fusion data (soft-KNN sets, gating variances) on {} ...",
-        ds.fingerprint
-    );
-    let f = FusionData::fit(ds, model)?;
-    f.save(model_dir)?;
-    Ok(f)
 }
 
 #[derive(Args)]
@@ -42,33 +78,17 @@ pub struct EvalArgs {
     pub dataset: PathBuf,
     #[arg(long)]
     pub model: PathBuf,
-    /// train, valid or test.
-    #[arg(long, default_value = "test")]
-    pub split: String,
+    /// The split to evaluate on.
+    #[arg(long, value_enum, default_value_t = Split::Test)]
+    pub split: Split,
     /// Print JSON: {"methods": [{"name", "ape_m", "aje_m_per_frame3", ...}]}.
     #[arg(long)]
     pub json: bool,
-    /// Method ids, comma-separated: the nine trackers and the baselines (default: all).
-    #[arg(long, value_delimiter = ',')]
+    /// Method ids, comma-separated (default: every method; `skelfix methods` lists them).
+    #[arg(long, value_delimiter = ',', value_parser = method_parser())]
     pub methods: Option<Vec<String>>,
-    /// Soft-KNN neighbours.
-    #[arg(long, default_value_t = 300)]
-    pub k: usize,
-    /// Soft-KNN density threshold.
-    #[arg(long, default_value_t = 0.05)]
-    pub theta: f64,
-    /// Soft-KNN neighbour space: root-relative (default) or absolute (the paper's).
-    #[arg(long, default_value = "root-relative")]
-    pub knn_frame: String,
-    /// Soft-KNN combination: mean (Eq. 5 as written) or density (weighted by the gate's density).
-    #[arg(long, default_value = "mean")]
-    pub knn_weighting: String,
-    /// Soft-KNN neighbour contribution: correction (default) or pose (Eq. 5 as written).
-    #[arg(long, default_value = "correction")]
-    pub knn_target: String,
-    /// Soft-KNN offset smoothing gain in (0, 1]; 1 = none.
-    #[arg(long, default_value_t = 0.03)]
-    pub knn_smoothing: f64,
+    #[command(flatten)]
+    pub knn: KnnArgs,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
@@ -81,41 +101,16 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             model.dataset_fingerprint, ds.fingerprint
         );
     }
-    let split = Split::parse(&a.split)
-        .with_context(|| format!("--split {:?}: expected train, valid or test", a.split))?;
     let fd = fusion_data(&a.model, &model, Some(&ds))?;
-    let methods: Vec<String> = a.methods.unwrap_or_else(|| {
-        skelfix::experiment::all_methods()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    });
+    let fd = Some(&fd);
+    let methods: Vec<String> = a
+        .methods
+        .unwrap_or_else(|| methods::ids().iter().map(|s| s.to_string()).collect());
     let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
-    let frame = match a.knn_frame.as_str() {
-        "root-relative" => skelfix::refine::fusion::KnnFrame::RootRelative,
-        "absolute" => skelfix::refine::fusion::KnnFrame::Absolute,
-        other => bail!("--knn-frame {other:?}: expected root-relative or absolute"),
-    };
-    let weighting = match a.knn_weighting.as_str() {
-        "mean" => fusion::KnnWeighting::Mean,
-        "density" => fusion::KnnWeighting::Density,
-        other => bail!("--knn-weighting {other:?}: expected mean or density"),
-    };
-    let target = match a.knn_target.as_str() {
-        "correction" => fusion::KnnTarget::Correction,
-        "pose" => fusion::KnnTarget::Pose,
-        other => bail!("--knn-target {other:?}: expected correction or pose"),
-    };
-    let knn = SoftKnnConfig {
-        k: a.k,
-        theta: a.theta,
-        frame,
-        weighting,
-        target,
-        smoothing: a.knn_smoothing,
-    };
+    let knn = a.knn.config();
+    let split = a.split;
     let bar = Progress::new("evaluating");
-    let report = evaluate(&ds, &model, &fd, &ids, split, &knn, &mut |m, d, t| {
+    let report = evaluate(&ds, &model, fd, &ids, split, &knn, &mut |m, d, t| {
         bar.update(d, t, m)
     })?;
     if a.json {
@@ -156,13 +151,12 @@ pub fn eval(a: EvalArgs) -> Result<()> {
 
 #[derive(Args)]
 pub struct RefineArgs {
-    /// The trained model (needed by the trackers, not by the fixed baselines).
+    /// A trained model directory (default: the model shipped with the tool; the soft-KNN
+    /// trackers need one with fusion data).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Method id: a tracker (kinect, pdrnn, sknn, kf, sknnkf, sknn-pdrnn, sknn-vdrnn,
-    /// naive-sknn, kf-pdrnn) or a baseline (holt-gesture, holt-menu, holt-smooth, one-euro,
-    /// kalman-cv, kalman-ca, savgol, moving-average; `-tuned` forms need --dataset).
-    #[arg(long, default_value = "sknnkf")]
+    /// Method id (`skelfix methods` says which need --model or --dataset).
+    #[arg(long, default_value = methods::DEFAULT_METHOD, value_parser = method_parser())]
     pub method: String,
     /// A recording in any supported format.
     pub input: PathBuf,
@@ -178,35 +172,41 @@ pub struct RefineArgs {
 }
 
 pub fn refine(a: RefineArgs) -> Result<()> {
+    skelfix::io::check_output_distinct(&[a.input.as_path()], &a.out)?;
     let ds = match &a.dataset {
         Some(d) => Some(dataset::load(d)?),
         None => None,
     };
-    // A tracker needs the model (and its fusion data); baselines need none.
-    let model = match (&a.model, baselines::is_baseline(&a.method)) {
-        (Some(m), false) => {
-            let model = Model::load(m)?;
-            let fd = fusion_data(m, &model, ds.as_ref())?;
-            Some((model, fd))
-        }
+    let method = methods::get(&a.method)?;
+    // A tracker needs a model (the shipped one unless --model), the soft-KNN ones its fusion
+    // data too; baselines need neither.
+    let model = match method.needs_model() {
+        true => Some(load_model(a.model.as_deref())?),
+        false => None,
+    };
+    let fusion = match (&a.model, &model, method.needs_fusion_data()) {
+        (Some(dir), Some(m), true) => Some(fusion_data(dir, m, ds.as_ref())?),
         _ => None,
     };
-    let (mut tracker, _, tuning) = skelfix::experiment::build_method(
-        &a.method,
-        ds.as_ref(),
-        model.as_ref().map(|(m, f)| (m, f)),
-        &SoftKnnConfig::default(),
-    )?;
+    let knn = SoftKnnConfig::default();
+    let built = method.build(BuildInputs {
+        dataset: ds.as_ref(),
+        model: model.as_ref(),
+        fusion: fusion.as_ref(),
+        knn: &knn,
+    })?;
+    let (mut tracker, tuning) = (built.refiner, built.tuning);
     if let Some(t) = tuning {
         eprintln!("tuned parameters: {}", serde_json::to_string(&t.config)?);
     }
     let mut seq = skelfix::io::read(&a.input, &a.opts.options()?)?;
-    // The networks were trained on 30 Hz: resample anything else.
-    if let Some(rate) = seq.rate() {
-        if (rate - 30.0).abs() > 1.5 {
-            eprintln!("input is {rate:.1} Hz: resampling to 30 Hz first");
-            seq = skelfix::skeleton::resample(&seq, &Default::default())?;
-        }
+    if let Some(r) = skelfix::refine::at_working_rate(&seq)? {
+        eprintln!(
+            "input is {:.1} Hz: resampling to {} Hz first",
+            seq.rate().unwrap_or(f64::NAN),
+            skelfix::refine::WORKING_RATE_HZ
+        );
+        seq = r;
     }
     let out = skelfix::refine::run(tracker.as_mut(), &seq)?;
     skelfix::io::write(&a.out, &out)?;

@@ -5,33 +5,37 @@ use clap::Args;
 use skelfix::io::{self, Format, JointMap, ReadOptions};
 use std::path::PathBuf;
 
+/// `--format`: the ids of [`Format::ALL`], so `--help` lists exactly what the library reads
+/// and every listed id parses.
+fn format_parser() -> impl clap::builder::TypedValueParser<Value = Format> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(Format::ALL.map(|f| f.id()))
+        .try_map(|id| Format::from_id(&id).ok_or_else(|| format!("unknown format {id:?}")))
+}
+
 /// Options shared by every command that reads a recording.
 #[derive(Args, Clone)]
 pub struct InputArgs {
-    /// Input format (detected from the name and content when absent): csv, jsonl,
-    /// ui-prmd-kinect, ui-prmd-vicon, bvh, kinect-json, krajjat-tsv, ntu.
-    #[arg(long)]
-    pub format: Option<String>,
+    /// Input format (detected from the name and content when absent).
+    #[arg(long, value_parser = format_parser())]
+    pub format: Option<Format>,
     /// Joint map: a built-in id (kinect-v2, kinect-v1, azure-kinect, cmu-3dsmax,
     /// cmu-motionbuilder, cmu-daz, bandai-namco) or a JSON map file.
     #[arg(long)]
     pub joint_map: Option<String>,
-    /// BVH only: metres per file unit (inferred from the skeleton's height by default).
+    /// BVH only: metres per file unit, in (0, 1000] (inferred from the skeleton's height by
+    /// default).
     #[arg(long)]
     pub bvh_unit: Option<f64>,
 }
 
 impl InputArgs {
     pub fn options(&self) -> Result<ReadOptions> {
-        let format = match &self.format {
-            None => None,
-            Some(id) => Some(Format::from_id(id).with_context(|| {
-                format!(
-                    "unknown format {id:?}; known: {}",
-                    Format::ALL.map(|f| f.id()).join(", ")
-                )
-            })?),
-        };
+        let format = self.format;
+        // Checked here, not by clap, so a bad value is an input error (exit 1) naming the flag.
+        if let Some(u) = self.bvh_unit {
+            io::check_bvh_unit(u).context("--bvh-unit")?;
+        }
         let joint_map = match &self.joint_map {
             None => None,
             Some(m) => Some(match JointMap::builtin(m) {
@@ -135,6 +139,11 @@ pub struct ConvertArgs {
 }
 
 pub fn convert(a: ConvertArgs) -> Result<()> {
+    // Before reading: a convert onto its own input would destroy it.
+    let angles = io::ui_prmd::angles_path_for(&a.input);
+    let mut inputs = vec![a.input.as_path()];
+    inputs.extend(angles.as_deref());
+    io::check_output_distinct(&inputs, &a.out)?;
     let mut seq = io::read(&a.input, &a.opts.options()?)?;
     if let Some(rate) = a.rate {
         let opts = skelfix::skeleton::ResampleOptions {

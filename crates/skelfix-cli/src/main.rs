@@ -5,6 +5,7 @@ mod dataset;
 mod demo;
 mod eval;
 mod inspect;
+mod methods;
 mod progress;
 mod report;
 mod simulate;
@@ -36,6 +37,8 @@ enum Command {
     Train(train::TrainArgs),
     /// Time the networks: per-frame latency and training throughput.
     Bench(bench::BenchArgs),
+    /// List the methods (trackers, classic filters) and what each needs.
+    Methods(methods::MethodsArgs),
     /// Evaluate every tracker on a split of a paired dataset.
     Eval(eval::EvalArgs),
     /// Refine a recording with one tracker or baseline.
@@ -56,6 +59,7 @@ fn main() {
         Command::Dataset(c) => dataset::run(c),
         Command::Train(a) => train::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Methods(a) => methods::run(a),
         Command::Eval(a) => eval::eval(a),
         Command::Refine(a) => eval::refine(a),
         Command::Report(a) => report::run(a),

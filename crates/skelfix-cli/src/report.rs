@@ -7,7 +7,8 @@ use clap::Args;
 use skelfix::dataset::{self, Split};
 use skelfix::experiment::evaluate;
 use skelfix::refine::drnn::Model;
-use skelfix::refine::fusion::{self, SoftKnnConfig};
+use skelfix::refine::fusion::SoftKnnConfig;
+use skelfix::refine::methods::{self, BuildInputs};
 use skelfix::report::{self, Provenance};
 use std::path::{Path, PathBuf};
 
@@ -19,11 +20,11 @@ pub struct ReportArgs {
     pub model: PathBuf,
     #[arg(short, long)]
     pub out: PathBuf,
-    /// train, valid or test.
-    #[arg(long, default_value = "test")]
-    pub split: String,
-    /// Method ids, comma-separated (default: the nine trackers and every baseline).
-    #[arg(long, value_delimiter = ',')]
+    /// The split to evaluate on.
+    #[arg(long, value_enum, default_value_t = Split::Test)]
+    pub split: Split,
+    /// Method ids, comma-separated (default: every method; `skelfix methods` lists them).
+    #[arg(long, value_delimiter = ',', value_parser = crate::eval::method_parser())]
     pub methods: Option<Vec<String>>,
     /// Exercises shown in the skeleton figure (those with the worst raw frames).
     #[arg(long, default_value_t = 4)]
@@ -49,23 +50,29 @@ pub fn run(a: ReportArgs) -> Result<()> {
     let ds =
         dataset::load(&a.dataset).with_context(|| format!("loading {}", a.dataset.display()))?;
     let model = Model::load(&a.model)?;
-    let split = Split::parse(&a.split)
-        .with_context(|| format!("--split {:?}: expected train, valid or test", a.split))?;
+    let split = a.split;
     let fd = crate::eval::fusion_data(&a.model, &model, Some(&ds))?;
-    let methods: Vec<String> = a.methods.clone().unwrap_or_else(|| {
-        skelfix::experiment::all_methods()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    });
+    let methods: Vec<String> = a
+        .methods
+        .clone()
+        .unwrap_or_else(|| methods::ids().iter().map(|s| s.to_string()).collect());
     let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
     let knn = SoftKnnConfig::default();
     let bar = Progress::new("report");
-    let result = evaluate(&ds, &model, &fd, &ids, split, &knn, &mut |m, d, t| {
+    let result = evaluate(&ds, &model, Some(&fd), &ids, split, &knn, &mut |m, d, t| {
         bar.update(d, t, m)
     })?;
     drop(bar);
-    let mut sknnkf = fusion::build("sknnkf", &model, &fd, &knn)?;
+    let mut sknnkf = methods::build(
+        "sknnkf",
+        BuildInputs {
+            dataset: Some(&ds),
+            model: Some(&model),
+            fusion: Some(&fd),
+            knn: &knn,
+        },
+    )?
+    .refiner;
     let worst = report::worst_frames(&ds, split, sknnkf.as_mut(), a.skeleton_exercises)?;
     let mut seeds: Vec<(String, u64)> = model
         .networks

@@ -5,11 +5,12 @@
 
 use crate::inspect::InputArgs;
 use anyhow::{bail, Context, Result};
-use clap::{Args, Subcommand};
+use clap::{Args, Subcommand, ValueEnum};
 use skelfix::dataset::{self, Split};
 use skelfix::simulator::calibrate::{calibrate, realism_check};
 use skelfix::simulator::kinect::{place_camera, simulate, Placement, SimConfig};
 use skelfix::skeleton::Sequence;
+use skelfix::training::drnn::Preset;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -45,8 +46,8 @@ pub struct TransferArgs {
     /// A model trained on the real pairs (same preset), to compute the share recovered.
     #[arg(long)]
     pub real_model: Option<PathBuf>,
-    #[arg(long, default_value = "fast")]
-    pub preset: String,
+    #[arg(long, value_enum, default_value_t = Preset::Fast)]
+    pub preset: Preset,
     #[arg(short, long)]
     pub out: PathBuf,
     #[arg(long)]
@@ -137,8 +138,8 @@ pub struct RunArgs {
     pub params: Option<PathBuf>,
     /// `front` places a sensor in front of the subject (y-up world clips); `as-is` takes the
     /// input as already in the sensor's camera space.
-    #[arg(long, default_value = "front")]
-    pub camera: String,
+    #[arg(long, value_enum, default_value_t = Camera::Front)]
+    pub camera: Camera,
     /// Sensor distance from the subject (m), with `--camera front`.
     #[arg(long, default_value_t = 3.0)]
     pub distance: f64,
@@ -147,6 +148,15 @@ pub struct RunArgs {
     pub height: f64,
     #[command(flatten)]
     pub input: InputArgs,
+}
+
+/// Where the simulated sensor stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Camera {
+    /// In front of the subject (for y-up world clips), at --distance and --height.
+    Front,
+    /// The input is already in the sensor's camera space.
+    AsIs,
 }
 
 #[derive(Args)]
@@ -278,16 +288,15 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             };
             let cfg = load_params(r.params.as_deref())?;
             let seq = skelfix::io::read(mocap, &r.input.options()?)?;
-            let cam = match r.camera.as_str() {
-                "front" => place_camera(
+            let cam = match r.camera {
+                Camera::Front => place_camera(
                     &seq,
                     &Placement {
                         distance_m: r.distance,
                         height_m: r.height,
                     },
                 )?,
-                "as-is" => seq,
-                other => bail!("--camera {other:?}: expected front or as-is"),
+                Camera::AsIs => seq,
             };
             let frames = simulate(&cam, &cfg, r.seed)?;
             let mut stream = Sequence::new(cam.joints, cam.source.clone());
@@ -373,7 +382,7 @@ fn transfer(t: TransferArgs) -> Result<()> {
     crate::train::run(crate::train::TrainArgs::preset(
         ds_dir.clone(),
         model_dir.clone(),
-        &t.preset,
+        t.preset,
     ))?;
     let sim_ds = dataset::load(&ds_dir)?;
     let methods = ["kinect", "pdrnn", "kf", "sknnkf"];
@@ -384,7 +393,7 @@ fn transfer(t: TransferArgs) -> Result<()> {
             let r = skelfix::experiment::evaluate(
                 d,
                 &model,
-                &fd,
+                Some(&fd),
                 &methods,
                 Split::Test,
                 &Default::default(),

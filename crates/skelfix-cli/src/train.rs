@@ -1,20 +1,15 @@
 //! `skelfix train --dataset DIR --model OUT [--preset paper|fast] [--only pdrnn|vdrnn|vdrnnplus]`
 
 use crate::progress::Progress;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use skelfix::dataset::{self, Split};
-use skelfix::refine::drnn::{Model, PdrnnRefiner};
+use skelfix::refine::drnn::PdrnnRefiner;
+use skelfix::refine::drnn::RootEncoding;
 use skelfix::refine::PassThrough;
-use skelfix::training::drnn::{self, OptimizerConfig, TrainConfig, Which};
+use skelfix::training::drnn::{self, OptimizerConfig, Preset, TrainConfig, Which};
+use skelfix::training::model_dir::train_into;
 use std::path::PathBuf;
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum Only {
-    Pdrnn,
-    Vdrnn,
-    Vdrnnplus,
-}
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum OptimizerChoice {
@@ -30,12 +25,12 @@ pub struct TrainArgs {
     /// Output model directory.
     #[arg(long)]
     pub model: PathBuf,
-    /// paper (full-batch L-BFGS, the paper's method) or fast (minibatch Adam, minutes).
-    #[arg(long, default_value = "paper")]
-    pub preset: String,
+    /// The training recipe.
+    #[arg(long, value_enum, default_value_t = Preset::Paper)]
+    pub preset: Preset,
     /// Train only one network (vdrnn reuses the pDRNN in --model, vdrnnplus both networks).
     #[arg(long, value_enum)]
-    pub only: Option<Only>,
+    pub only: Option<Which>,
     /// Override the preset's optimiser.
     #[arg(long, value_enum)]
     pub optimizer: Option<OptimizerChoice>,
@@ -54,19 +49,19 @@ pub struct TrainArgs {
     /// Augmented copies of each training repetition (turned, mirrored); 0 = none.
     #[arg(long)]
     pub augment: Option<usize>,
-    /// pDRNN pose encoding: correction (default), motion, or absolute (the paper's; see the README).
-    #[arg(long)]
-    pub root: Option<String>,
+    /// pDRNN pose encoding (default correction; absolute is the paper's; see the README).
+    #[arg(long, value_enum)]
+    pub root: Option<RootEncoding>,
 }
 
 impl TrainArgs {
     /// `preset` with none of its settings overridden (what the demo and the transfer check
     /// run).
-    pub fn preset(dataset: PathBuf, model: PathBuf, preset: &str) -> Self {
+    pub fn preset(dataset: PathBuf, model: PathBuf, preset: Preset) -> Self {
         TrainArgs {
             dataset,
             model,
-            preset: preset.into(),
+            preset,
             only: None,
             optimizer: None,
             iterations: None,
@@ -82,7 +77,7 @@ impl TrainArgs {
 pub fn run(a: TrainArgs) -> Result<()> {
     let ds = dataset::load(&a.dataset)
         .with_context(|| format!("loading the dataset {}", a.dataset.display()))?;
-    let mut cfg = TrainConfig::preset(&a.preset)?;
+    let mut cfg = TrainConfig::preset(a.preset);
     cfg.threads = a.threads;
     if let Some(n) = a.augment {
         cfg.augment.copies = n;
@@ -110,29 +105,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
             net.seed = s + k as u64;
         }
     }
-    if let Some(r) = &a.root {
-        cfg.pdrnn.root_encoding = match r.as_str() {
-            "motion" => skelfix::refine::drnn::RootEncoding::Motion,
-            "absolute" => skelfix::refine::drnn::RootEncoding::Absolute,
-            "correction" => skelfix::refine::drnn::RootEncoding::Correction,
-            other => bail!("--root {other:?}: expected correction, motion or absolute"),
-        };
+    if let Some(r) = a.root {
+        cfg.pdrnn.root_encoding = r;
     }
-    let which = match a.only {
-        None => Which::All,
-        Some(Only::Pdrnn) => Which::Pdrnn,
-        Some(Only::Vdrnn) => Which::Vdrnn,
-        Some(Only::Vdrnnplus) => Which::VdrnnPlus,
-    };
-    let existing = match which {
-        Which::Vdrnn | Which::VdrnnPlus => Some(Model::load(&a.model).with_context(|| {
-            format!(
-                "--only vdrnn/vdrnnplus need the networks trained before them in {}",
-                a.model.display()
-            )
-        })?),
-        _ => None,
-    };
+    let which = a.only.unwrap_or(Which::All);
     println!(
         "training on {} ({} train / {} valid / {} test frames), preset {}",
         a.dataset.display(),
@@ -143,7 +119,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     );
     let mut bars: Vec<(String, Progress)> = Vec::new();
     let started = std::time::Instant::now();
-    let model = drnn::train(&ds, &cfg, which, existing, &mut |p| {
+    let model = train_into(&a.model, &ds, &cfg, which, &mut |p| {
         if bars.last().map(|b| b.0.as_str()) != Some(p.network) {
             bars.push((p.network.to_string(), Progress::new(p.network)));
         }
@@ -161,13 +137,6 @@ pub fn run(a: TrainArgs) -> Result<()> {
             b.update(p.iteration, p.max_iterations, &msg);
         }
     })?;
-    model.save(&a.model)?;
-    // The fusion trackers' training sets and gating variances come from the same dataset.
-    let fusion_path = a.model.join(skelfix::refine::fusion::data::FUSION_JSON);
-    if model.networks.contains_key("vdrnnplus") && model.kalman.is_some() {
-        std::fs::remove_file(&fusion_path).ok();
-        crate::eval::fusion_data(&a.model, &model, Some(&ds))?;
-    }
     println!(
         "trained in {:.0} s; wrote {}",
         started.elapsed().as_secs_f64(),

@@ -6,7 +6,7 @@
 //! output on it goes to `<id>.csv` beside it; `tests/golden.rs` checks them.
 
 use skelfix::io::csv;
-use skelfix::refine::baselines::{BaselineConfig, BASELINES};
+use skelfix::refine::methods::{self, MethodFamily};
 use skelfix::refine::run;
 use skelfix::rng::Rng;
 use skelfix::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo};
@@ -49,8 +49,12 @@ fn main() -> skelfix::Result<()> {
     csv::write(&dir.join("input.csv"), &seq)?;
     // The outputs are computed from the input as written (6 decimals), as the test reads it.
     let input = csv::read(&dir.join("input.csv"))?;
-    for id in BASELINES {
-        let mut r = BaselineConfig::preset(id)?.build(id)?;
+    for m in methods::of_family(MethodFamily::Baseline) {
+        let id = m.id;
+        let mut r = m
+            .baseline_config()
+            .expect("a baseline has parameters")
+            .build(id)?;
         csv::write(&dir.join(format!("{id}.csv")), &run(r.as_mut(), &input)?)?;
     }
     println!("wrote {}", dir.display());

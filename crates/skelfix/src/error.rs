@@ -6,12 +6,13 @@ use std::path::{Path, PathBuf};
 /// Everything that can go wrong in the library.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The operating system refused a read or write.
-    #[error("{}: {source}", path.display())]
+    /// The operating system refused a read or write. The OS error is part of the message and
+    /// deliberately not a `#[source]`: printers that walk the source chain (`anyhow`'s `{:#}`)
+    /// would otherwise show its text twice.
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A text format could not be parsed at a given line (1-based).
     #[error("{}:{line}: {message}", path.display())]
@@ -33,6 +34,29 @@ pub enum Error {
         value: String,
         reason: String,
     },
+    /// An output path is one of the inputs (the same path, or the same file through a link):
+    /// writing it would destroy the input.
+    #[error(
+        "{}: the output is the input file {}; writing it would destroy the input, choose another output",
+        output.display(),
+        input.display()
+    )]
+    OutputIsInput { output: PathBuf, input: PathBuf },
+    /// No method has this id.
+    #[error("unknown method {id:?}; known: {known} (`skelfix methods` lists them)")]
+    UnknownMethod { id: String, known: String },
+    /// The method runs trained networks and none were given.
+    #[error("method {method} needs a trained model: give --model DIR")]
+    NeedsModel { method: String },
+    /// The method needs the fusion data fitted beside a model, and the model has none.
+    #[error("method {method} needs the fusion data fitted beside its model (soft-KNN sets, gating variances): give --model DIR and --dataset DIR once to fit it")]
+    NeedsFusionData { method: String },
+    /// The method is tuned on a paired dataset's validation split and none was given.
+    #[error("method {method} is tuned on a paired dataset's validation split: give --dataset DIR")]
+    NeedsDataset { method: String },
+    /// A model directory has no fusion data and no dataset was given to fit it on.
+    #[error("{}: the model has no fusion data: give --dataset (the paired dataset it was trained on) once to fit it", model_dir.display())]
+    NoFusionData { model_dir: PathBuf },
     /// Data are inconsistent (too short, no overlap, a non-finite value in a frame, ...).
     #[error("{0}")]
     Data(String),
@@ -45,7 +69,7 @@ impl Error {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
         Error::Io {
             path: path.to_path_buf(),
-            source,
+            error: source,
         }
     }
     pub(crate) fn parse(path: &Path, line: usize, message: impl Into<String>) -> Self {

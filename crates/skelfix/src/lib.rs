@@ -26,3 +26,15 @@ pub mod training;
 pub use error::{Error, Result};
 pub use math::Vec3;
 pub use skeleton::{Frame, JointId, Sequence, TrackingState};
+
+/// Worker threads for a `threads` setting: the number asked for, or every core for 0 (one when
+/// the count is unknown).
+pub(crate) fn worker_threads(requested: usize) -> usize {
+    if requested == 0 {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    } else {
+        requested
+    }
+}

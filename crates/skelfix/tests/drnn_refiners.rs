@@ -5,7 +5,8 @@ use skelfix::refine::drnn::{
     Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet, VdrnnRefiner,
 };
 use skelfix::refine::fusion::data::FusionParams;
-use skelfix::refine::fusion::{self, FusionData, KalmanParams, SoftKnnConfig, TRACKERS};
+use skelfix::refine::fusion::{FusionData, KalmanParams, SoftKnnConfig};
+use skelfix::refine::methods::{self, BuildInputs, MethodFamily};
 use skelfix::refine::{run, Refiner};
 use skelfix::rng::Rng;
 use skelfix::skeleton::{Frame, JointMask, Sequence, SourceInfo, TrackingState, PAPER_JOINTS};
@@ -105,8 +106,14 @@ fn refiners() -> Vec<Box<dyn Refiner>> {
         k: 30,
         ..Default::default()
     };
-    for id in TRACKERS {
-        v.push(fusion::build(id, &model, &fusion, &knn).unwrap());
+    let inputs = BuildInputs {
+        dataset: None,
+        model: Some(&model),
+        fusion: Some(&fusion),
+        knn: &knn,
+    };
+    for m in methods::of_family(MethodFamily::Raw).chain(methods::of_family(MethodFamily::Paper)) {
+        v.push(m.build(inputs).unwrap().refiner);
     }
     v
 }
@@ -121,7 +128,14 @@ fn fusion_data_round_trips() {
     assert_eq!(back.targets.len(), fusion.targets.len());
     // f32 storage: 1e-6 m.
     assert!((back.keys_kalman[7][5] - fusion.keys_kalman[7][5]).abs() < 1e-6);
-    let e = fusion::build("nonsense", &model, &back, &SoftKnnConfig::default())
+    let knn = SoftKnnConfig::default();
+    let inputs = BuildInputs {
+        dataset: None,
+        model: Some(&model),
+        fusion: Some(&back),
+        knn: &knn,
+    };
+    let e = methods::build("nonsense", inputs)
         .err()
         .map(|e| e.to_string())
         .unwrap_or_default();

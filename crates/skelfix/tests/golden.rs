@@ -2,7 +2,7 @@
 //! Regenerate (after a deliberate change) with `cargo run -p skelfix --example golden_baselines`.
 
 use skelfix::io::csv;
-use skelfix::refine::baselines::{BaselineConfig, BASELINES};
+use skelfix::refine::methods::{self, MethodFamily};
 use skelfix::refine::run;
 use std::path::Path;
 
@@ -15,8 +15,9 @@ fn baselines_match_their_golden_files() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
     let input = csv::read(&dir.join("input.csv")).unwrap();
     assert_eq!(input.len(), 45);
-    for id in BASELINES {
-        let mut r = BaselineConfig::preset(id).unwrap().build(id).unwrap();
+    for m in methods::of_family(MethodFamily::Baseline) {
+        let id = m.id;
+        let mut r = m.baseline_config().unwrap().build(id).unwrap();
         let got = run(r.as_mut(), &input).unwrap();
         let want = csv::read(&dir.join(format!("{id}.csv"))).unwrap();
         assert_eq!(got.len(), want.len(), "{id}");

@@ -1,32 +1,28 @@
-//! Tests on the real recordings in `../shared/data` (never copied into the project). Each test
-//! prints a notice and passes vacuously when the data are absent, as on a machine without them.
+//! Tests on the real recordings in `../shared/data` (never copied into the project). They are
+//! `#[ignore]`d, so a plain `cargo test` leaves them out on a machine without the data;
+//! `.ci/run` adds `--include-ignored` when `../shared/data` exists, and then a missing file
+//! fails the test.
 
 use skelfix::dataset::{self, Split, UiPrmdConfig};
 use skelfix::io::{self, ReadOptions};
 use skelfix::JointId;
 use std::path::PathBuf;
 
-fn data(rel: &str) -> Option<PathBuf> {
+fn data(rel: &str) -> PathBuf {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
     let p = root.join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        // Straight to the stderr handle: libtest captures only the print macros, and the
-        // notice must show even when the test passes.
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "skipping: {} not found (real data lives in ../shared/data)",
-            p.display()
-        );
-        None
-    }
+    assert!(
+        p.exists(),
+        "{} not found: these tests need the real data in ../shared/data",
+        p.display()
+    );
+    p
 }
 
 #[test]
+#[ignore = "needs ../shared/data"]
 fn ui_prmd_kinect_and_vicon_read() {
-    let Some(d) = data("ui-prmd") else { return };
+    let d = data("ui-prmd");
     let k = io::read(
         &d.join("kinect/positions/m01_s01_e01_positions.txt.gz"),
         &ReadOptions::default(),
@@ -50,8 +46,9 @@ fn ui_prmd_kinect_and_vicon_read() {
 }
 
 #[test]
+#[ignore = "needs ../shared/data"]
 fn ui_prmd_pairs_one_exercise_within_target() {
-    let Some(d) = data("ui-prmd") else { return };
+    let d = data("ui-prmd");
     let out = std::env::temp_dir().join(format!("skelfix-ds-test-{}", std::process::id()));
     let cfg = UiPrmdConfig {
         exercises: vec![2],
@@ -94,8 +91,9 @@ fn ui_prmd_pairs_one_exercise_within_target() {
 }
 
 #[test]
+#[ignore = "needs ../shared/data"]
 fn ui_prmd_mirrored_recording_is_detected() {
-    let Some(d) = data("ui-prmd") else { return };
+    let d = data("ui-prmd");
     let out = std::env::temp_dir().join(format!("skelfix-ds-mirror-{}", std::process::id()));
     let cfg = UiPrmdConfig {
         exercises: vec![3],
@@ -120,8 +118,9 @@ fn ui_prmd_mirrored_recording_is_detected() {
 }
 
 #[test]
+#[ignore = "needs ../shared/data"]
 fn bvh_rigs_read_in_metres() {
-    let Some(d) = data("mocap-clips") else { return };
+    let d = data("mocap-clips");
     for (file, rig) in [
         (
             "bandai-namco-research-motiondataset/dataset-1/dataset-1_bow_normal_001.bvh",
@@ -145,10 +144,9 @@ fn bvh_rigs_read_in_metres() {
 }
 
 #[test]
+#[ignore = "needs ../shared/data"]
 fn kinect_json_and_krajjat_tsv_read() {
-    let Some(d) = data("krajjat-kinect-v2/test/test_sequences") else {
-        return;
-    };
+    let d = data("krajjat-kinect-v2/test/test_sequences");
     let s = io::read(&d.join("test_sequence_kinect"), &ReadOptions::default()).unwrap();
     assert_eq!(s.len(), 12);
     assert!(s.frames[0].get(JointId::Head).is_some());
@@ -167,9 +165,10 @@ fn kinect_json_and_krajjat_tsv_read() {
 }
 
 #[test]
+#[ignore = "needs ../shared/data"]
 fn bvh_unit_inference_matches_the_sources_own_scaling() {
     // cmu-mocap ships 131_01 in CMU units and, scaled by its source, in metres.
-    let Some(d) = data("cmu-mocap") else { return };
+    let d = data("cmu-mocap");
     let raw = io::read(&d.join("131_01.bvh"), &ReadOptions::default()).unwrap();
     let metres = io::read(
         &d.join("scaled_131_01.bvh"),

@@ -1,6 +1,7 @@
 //! The `fast` preset end to end on a small real subset (one exercise of UI-PRMD): all three
 //! networks train, the model saves and loads, and the pDRNN lowers the test subjects' APE
-//! below the raw Kinect's. Skips, saying so, without ../shared/data.
+//! below the raw Kinect's. Needs ../shared/data: `#[ignore]`d, run by `.ci/run` (with
+//! `--include-ignored`) when the data are there.
 
 use skelfix::dataset::{self, Split, UiPrmdConfig};
 use skelfix::refine::drnn::{Model, PdrnnRefiner};
@@ -10,12 +11,14 @@ use std::io::Write;
 use std::path::PathBuf;
 
 #[test]
+#[ignore = "needs ../shared/data"]
 fn fast_preset_trains_all_networks_and_lowers_test_ape() {
     let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/ui-prmd");
-    if !data.exists() {
-        let _ = writeln!(std::io::stderr(), "skipping: {} not found", data.display());
-        return;
-    }
+    assert!(
+        data.exists(),
+        "{} not found: this test needs the real data in ../shared/data",
+        data.display()
+    );
     let dir = std::env::temp_dir().join(format!("skelfix-fast-{}", std::process::id()));
     let cfg = UiPrmdConfig {
         exercises: vec![7],
@@ -23,7 +26,7 @@ fn fast_preset_trains_all_networks_and_lowers_test_ape() {
     };
     dataset::build(&data, &dir.join("ds"), &cfg, &|_, _| {}).unwrap();
     let ds = dataset::load(&dir.join("ds")).unwrap();
-    let tc = TrainConfig::preset("fast").unwrap();
+    let tc = TrainConfig::preset(skelfix::training::drnn::Preset::Fast);
     let model = train(&ds, &tc, Which::All, None, &mut |_| {}).unwrap();
     for name in ["pdrnn", "vdrnn", "vdrnnplus"] {
         assert!(model.networks.contains_key(name), "{name} missing");

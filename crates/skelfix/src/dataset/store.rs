@@ -14,7 +14,10 @@
 //! u64                    FNV-1a 64 checksum of every byte before it
 //! ```
 //! Joints not tracked in a frame store zeros with state 0. A wrong magic, another version, a
-//! short file or a bad checksum is an error that says which.
+//! short file or a bad checksum is an error that says which. So is a header whose joints
+//! repeat, or whose frame counts do not add up to exactly the bytes the file holds (checked
+//! before any frame is read), a tracking state other than 0/1/2, and a non-finite or
+//! non-increasing time or a non-finite coordinate (the error names the repetition and frame).
 
 use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
 use crate::{Error, Result, Vec3};
@@ -29,8 +32,10 @@ pub const PAIRS_FILE: &str = "pairs.skp";
 /// Which part of the data a repetition belongs to (by subject).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Split {
     Train,
+    #[cfg_attr(feature = "clap", value(alias = "validation", alias = "val"))]
     Valid,
     Test,
 }
@@ -158,6 +163,58 @@ pub fn write(dir: &Path, header: &Header, reps: &[(Sequence, Sequence)]) -> Resu
     Ok(format!("{sum:016x}"))
 }
 
+/// Bytes one frame takes: time, then Kinect and mocap joints (3 x f32 + u8 each).
+fn frame_bytes(n_joints: usize) -> usize {
+    8 + 2 * 13 * n_joints
+}
+
+/// The header against itself and the file: distinct joints, a sane rate, and frame counts that
+/// need exactly the `body` bytes that follow it (so no count sizes anything it cannot fill).
+fn check_header(path: &Path, h: &Header, body: usize) -> Result<()> {
+    for (k, j) in h.joints.iter().enumerate() {
+        if h.joints[..k].contains(j) {
+            return Err(Error::format(
+                path,
+                format!("header: joint {} is listed twice", j.name()),
+            ));
+        }
+    }
+    if !(h.frame_rate_hz.is_finite() && h.frame_rate_hz > 0.0) {
+        return Err(Error::format(
+            path,
+            format!(
+                "header: frame_rate_hz {} is not finite and > 0",
+                h.frame_rate_hz
+            ),
+        ));
+    }
+    let per_frame = frame_bytes(h.joints.len());
+    let mut need: usize = 0;
+    for r in &h.reps {
+        need = r
+            .n_frames
+            .checked_mul(per_frame)
+            .and_then(|b| need.checked_add(b))
+            .filter(|n| *n <= body)
+            .ok_or_else(|| {
+                Error::format(
+                    path,
+                    format!(
+                        "header: rep {} has {} frames, more than the file's {body} data bytes hold (truncated or corrupt)",
+                        r.id, r.n_frames
+                    ),
+                )
+            })?;
+    }
+    if need != body {
+        return Err(Error::format(
+            path,
+            format!("header: the reps' frames need {need} data bytes, the file has {body}"),
+        ));
+    }
+    Ok(())
+}
+
 struct Cursor<'a> {
     bytes: &'a [u8],
     pos: usize,
@@ -200,8 +257,14 @@ pub fn load(path: &Path) -> Result<PairedDataset> {
         path.to_path_buf()
     };
     let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+    parse(&path, &bytes)
+}
+
+/// In-memory twin of [`load`]: a `pairs.skp` file's bytes, its path only for messages.
+pub fn parse(path: &Path, bytes: &[u8]) -> Result<PairedDataset> {
+    let path = path.to_path_buf();
     let mut c = Cursor {
-        bytes: &bytes,
+        bytes,
         pos: 0,
         path: &path,
     };
@@ -232,9 +295,10 @@ pub fn load(path: &Path) -> Result<PairedDataset> {
             "checksum mismatch: the file is truncated or corrupt",
         ));
     }
-    let hlen = u64::from_le_bytes(c.array()?) as usize;
+    let hlen = usize::try_from(u64::from_le_bytes(c.array()?)).unwrap_or(usize::MAX);
     let header: Header = serde_json::from_slice(c.take(hlen)?)
         .map_err(|e| Error::format(&path, format!("header: {e}")))?;
+    check_header(&path, &header, body_end.saturating_sub(c.pos))?;
     let mask = JointMask::of(&header.joints);
     let mut reps = Vec::with_capacity(header.reps.len());
     let read_joints = |c: &mut Cursor, f: &mut Frame| -> Result<()> {
@@ -263,14 +327,24 @@ pub fn load(path: &Path) -> Result<PairedDataset> {
         };
         let mut k = Sequence::new(mask, src("kinect"));
         let mut m = Sequence::new(mask, src("mocap"));
-        for _ in 0..info.n_frames {
+        for fi in 0..info.n_frames {
             let t = f64::from_le_bytes(c.array()?);
+            if !t.is_finite() {
+                return Err(Error::format(
+                    &path,
+                    format!("rep {}: frame {fi}: time {t} is not finite", info.id),
+                ));
+            }
             let mut fk = Frame::at(t);
             let mut fm = Frame::at(t);
             read_joints(&mut c, &mut fk)?;
             read_joints(&mut c, &mut fm)?;
             k.frames.push(fk);
             m.frames.push(fm);
+        }
+        for (which, seq) in [("kinect", &k), ("mocap", &m)] {
+            seq.validate()
+                .map_err(|e| Error::format(&path, format!("rep {} ({which}): {e}", info.id)))?;
         }
         reps.push(PairedRep {
             info: info.clone(),

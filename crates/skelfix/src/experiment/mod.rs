@@ -1,12 +1,15 @@
 //! The experiment runner: every tracker over a split of a paired dataset, metric by metric,
 //! with per-exercise breakdowns and the frames where raw Kinect is worst.
 
+pub mod suite;
+
 use crate::dataset::{PairedDataset, Split};
 use crate::metrics::accuracy::{frame_errors, Accumulator, Metrics};
-use crate::refine::baselines::{self, BaselineConfig, Objective, Tuning};
+use crate::refine::baselines::{BaselineConfig, Tuning};
 use crate::refine::drnn::Model;
-use crate::refine::fusion::{self, FusionData, SoftKnnConfig};
-use crate::refine::{run, Refiner};
+use crate::refine::fusion::{FusionData, SoftKnnConfig};
+use crate::refine::methods::{self, BuildInputs, MethodFamily};
+use crate::refine::run;
 use crate::Result;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -15,6 +18,12 @@ use std::collections::BTreeMap;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MethodResult {
     pub name: String,
+    /// The registry's kind of method (raw, paper, baseline, tuned).
+    pub family: MethodFamily,
+    /// Whether the output at frame t uses frames up to t only.
+    pub causal: bool,
+    /// Frames of look-ahead before frame t is emitted.
+    pub lag_frames: usize,
     #[serde(flatten)]
     pub metrics: Metrics,
     pub per_exercise: BTreeMap<String, ExerciseResult>,
@@ -26,50 +35,6 @@ pub struct MethodResult {
     /// A tuned baseline's search on the validation split.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tuning: Option<Tuning>,
-}
-
-/// Evaluations a tuned baseline's search may spend on the validation split.
-pub const TUNING_EVALUATIONS: usize = 150;
-
-/// A built method: the refiner, a baseline's parameters, a tuned baseline's search.
-pub type BuiltMethod = (Box<dyn Refiner>, Option<BaselineConfig>, Option<Tuning>);
-
-/// Every method id: the nine trackers, then the baselines, fixed and tuned.
-pub fn all_methods() -> Vec<&'static str> {
-    fusion::TRACKERS
-        .iter()
-        .chain(&baselines::BASELINES)
-        .chain(&baselines::TUNED)
-        .copied()
-        .collect()
-}
-
-/// Builds method `id`: a tracker (needs the model and its fusion data) or a baseline (a tuned
-/// one is first tuned on `ds`'s validation split, so needs `ds`).
-pub fn build_method(
-    id: &str,
-    ds: Option<&PairedDataset>,
-    model: Option<(&Model, &FusionData)>,
-    knn: &SoftKnnConfig,
-) -> Result<BuiltMethod> {
-    if baselines::is_baseline(id) {
-        let start = BaselineConfig::preset(id)?;
-        if baselines::TUNED.contains(&id) {
-            let ds = ds.ok_or_else(|| {
-                crate::Error::Data(format!(
-                    "{id} is tuned on a dataset's validation split: give --dataset"
-                ))
-            })?;
-            let valid: Vec<_> = ds.split(Split::Valid).collect();
-            let t = baselines::tune(&start, &valid, &Objective::default(), TUNING_EVALUATIONS)?;
-            return Ok((t.config.build(id)?, Some(t.config.clone()), Some(t)));
-        }
-        return Ok((start.build(id)?, Some(start), None));
-    }
-    let (model, fd) = model.ok_or_else(|| {
-        crate::Error::Data(format!("method {id} needs a trained model (--model)"))
-    })?;
-    Ok((fusion::build(id, model, fd, knn)?, None, None))
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -90,7 +55,7 @@ pub struct EvalReport {
 pub fn evaluate(
     ds: &PairedDataset,
     model: &Model,
-    fusion_data: &FusionData,
+    fusion_data: Option<&FusionData>,
     methods: &[&str],
     split: Split,
     knn: &SoftKnnConfig,
@@ -110,8 +75,14 @@ pub fn evaluate(
         .collect();
     let mut out = Vec::new();
     for (mi, id) in methods.iter().enumerate() {
-        let (mut tracker, config, tuning) =
-            build_method(id, Some(ds), Some((model, fusion_data)), knn)?;
+        let method = methods::get(id)?;
+        let built = method.build(BuildInputs {
+            dataset: Some(ds),
+            model: Some(model),
+            fusion: fusion_data,
+            knn,
+        })?;
+        let (mut tracker, config, tuning) = (built.refiner, built.config, built.tuning);
         let mut acc = Accumulator::default();
         let mut per_ex: BTreeMap<String, Accumulator> = BTreeMap::new();
         let mut times = Vec::new();
@@ -128,6 +99,9 @@ pub fn evaluate(
         }
         out.push(MethodResult {
             name: id.to_string(),
+            family: method.family,
+            causal: method.causal(),
+            lag_frames: method.lag_frames(),
             metrics: acc.finish(),
             per_exercise: per_ex
                 .into_iter()

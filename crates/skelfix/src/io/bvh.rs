@@ -9,7 +9,14 @@
 //!
 //! BVH has no unit field. Unless told, the unit is inferred from the rest pose's height:
 //! 0.8-2.5 -> metres, 14-45 -> CMU units (0.056444 m, the CMU FAQ's (1/0.45) x 2.54 / 100),
-//! 45-100 -> inches, 100-250 -> centimetres, 800-2500 -> millimetres.
+//! 45-100 -> inches, 100-250 -> centimetres, 800-2500 -> millimetres. A unit given by the user
+//! must be finite and in (0, 1000] m.
+//!
+//! Checks: fewer motion rows than `Frames:` is an error (truncated); more rows is a warning on
+//! stderr and every row is read (a stale count is a common exporter bug; the rows are complete).
+//! A joint with two `CHANNELS` lines, a ROOT/JOINT name used twice (an End Site name only when
+//! the joint map uses it), and two BVH joints the map sends to the same Kinect joint are errors
+//! naming the line or joints.
 
 use super::joint_map::JointMap;
 use super::text::{parse_number, read_text};
@@ -32,6 +39,8 @@ pub struct BvhJoint {
     channels: Vec<Channel>,
     /// Index of this joint's first channel in a motion row.
     channel_start: usize,
+    /// Line of its ROOT/JOINT/End Site keyword (1-based), for error messages.
+    line: usize,
 }
 
 /// A parsed BVH file.
@@ -86,9 +95,17 @@ impl<'a> Tokens<'a> {
 
 impl Bvh {
     pub fn parse(path: &Path, text: &str) -> Result<Bvh> {
-        let motion_at = text
-            .find("MOTION")
-            .ok_or_else(|| Error::format(path, "no MOTION section"))?;
+        // The MOTION keyword on a line of its own: a joint named "MOTIONLESS" is not it.
+        let mut motion_at = None;
+        let mut off = 0;
+        for l in text.split_inclusive('\n') {
+            if l.trim().eq_ignore_ascii_case("MOTION") {
+                motion_at = Some(off);
+                break;
+            }
+            off += l.len();
+        }
+        let motion_at = motion_at.ok_or_else(|| Error::format(path, "no MOTION section"))?;
         let (hier, motion) = text.split_at(motion_at);
         let items: Vec<(usize, &str)> = hier
             .lines()
@@ -109,7 +126,14 @@ impl Bvh {
             match t.to_ascii_uppercase().as_str() {
                 "ROOT" | "JOINT" | "END" => {
                     let name = if t.eq_ignore_ascii_case("END") {
-                        tk.next()?; // "Site"
+                        let (sl, site) = tk.next()?;
+                        if !site.eq_ignore_ascii_case("Site") {
+                            return Err(Error::parse(
+                                path,
+                                sl,
+                                format!("expected \"End Site\", found \"End {site}\""),
+                            ));
+                        }
                         let parent = stack
                             .last()
                             .map(|&p| joints[p].name.clone())
@@ -127,6 +151,7 @@ impl Bvh {
                         offset,
                         channels: Vec::new(),
                         channel_start: n_channels,
+                        line,
                     });
                     stack.push(joints.len() - 1);
                 }
@@ -138,6 +163,22 @@ impl Bvh {
                     let n: usize = nt.parse().map_err(|_| {
                         Error::parse(path, l2, format!("channel count {nt:?} is not a number"))
                     })?;
+                    // Channels are contiguous per joint in a motion row: a second CHANNELS line
+                    // would make the joint's channels overlap another joint's.
+                    if !joints[cur].channels.is_empty() {
+                        return Err(Error::parse(
+                            path,
+                            line,
+                            format!("joint {:?} has a second CHANNELS line", joints[cur].name),
+                        ));
+                    }
+                    if n > 6 {
+                        return Err(Error::parse(
+                            path,
+                            l2,
+                            format!("channel count {n}: a joint has at most 6 channels"),
+                        ));
+                    }
                     for _ in 0..n {
                         let (l3, c) = tk.next()?;
                         let ch = match c.to_ascii_lowercase().as_str() {
@@ -213,6 +254,8 @@ impl Bvh {
         let n_frames: usize = frames.parse().map_err(|_| {
             Error::parse(path, fl, format!("frame count {frames:?} is not a number"))
         })?;
+        // Nothing is sized by the header's count: the rows that exist bound it.
+        let rows_left = motion.lines().count();
         let (tl, ft) = header("Frame Time")?;
         let frame_time = parse_number(path, tl, &ft, &|| "Frame Time".to_string())?;
         if frame_time <= 0.0 {
@@ -222,7 +265,7 @@ impl Bvh {
                 format!("Frame Time {frame_time} must be > 0"),
             ));
         }
-        let mut rows = Vec::with_capacity(n_frames);
+        let mut rows = Vec::with_capacity(n_frames.min(rows_left));
         for (n, l) in lines {
             if l.trim().is_empty() {
                 continue;
@@ -245,15 +288,23 @@ impl Bvh {
             rows.push(vals);
         }
         if rows.len() < n_frames {
-            return Err(Error::format(
+            return Err(Error::parse(
                 path,
+                fl,
                 format!(
                     "header says {n_frames} frames, file has {} (truncated?)",
                     rows.len()
                 ),
             ));
         }
-        rows.truncate(n_frames);
+        if rows.len() > n_frames {
+            eprintln!(
+                "warning: {}:{fl}: header says {n_frames} frames, file has {}; reading all {}",
+                path.display(),
+                rows.len(),
+                rows.len()
+            );
+        }
         Ok(Bvh {
             joints,
             frame_time,
@@ -323,8 +374,7 @@ pub fn infer_unit(height: f64) -> Option<f64> {
 }
 
 pub fn read(path: &Path, opts: &BvhOptions) -> Result<Sequence> {
-    let bvh = Bvh::parse(path, &read_text(path)?)?;
-    to_sequence(path, &bvh, opts)
+    parse(path, &read_text(path)?, opts)
 }
 
 pub fn to_sequence(path: &Path, bvh: &Bvh, opts: &BvhOptions) -> Result<Sequence> {
@@ -342,7 +392,10 @@ pub fn to_sequence(path: &Path, bvh: &Bvh, opts: &BvhOptions) -> Result<Sequence
         })?,
     };
     let unit = match opts.unit_m {
-        Some(u) => u,
+        Some(u) => {
+            super::check_bvh_unit(u)?;
+            u
+        }
         None => {
             let h = bvh.rest_height();
             infer_unit(h).ok_or_else(|| {
@@ -361,6 +414,42 @@ pub fn to_sequence(path: &Path, bvh: &Bvh, opts: &BvhOptions) -> Result<Sequence
         .enumerate()
         .filter_map(|(i, j)| map.lookup(&j.name).map(|id| (i, id)))
         .collect();
+    // A name used twice, or two joints on one Kinect joint: which one is meant is unknowable.
+    for (i, a) in bvh.joints.iter().enumerate() {
+        let end_site = a.name.ends_with("/End");
+        if end_site && map.lookup(&a.name).is_none() {
+            continue;
+        }
+        if let Some(b) = bvh.joints[..i]
+            .iter()
+            .find(|b| b.name.eq_ignore_ascii_case(&a.name))
+        {
+            return Err(Error::parse(
+                path,
+                a.line,
+                format!(
+                    "joint name {:?} is used twice (first at line {})",
+                    a.name, b.line
+                ),
+            ));
+        }
+    }
+    for (k, (i, id)) in slots.iter().enumerate() {
+        if let Some((p, _)) = slots[..k].iter().find(|(_, other)| other == id) {
+            return Err(Error::format(
+                path,
+                format!(
+                    "BVH joints {:?} (line {}) and {:?} (line {}) both map to {} through joint map {:?}",
+                    bvh.joints[*p].name,
+                    bvh.joints[*p].line,
+                    bvh.joints[*i].name,
+                    bvh.joints[*i].line,
+                    id.name(),
+                    map.name
+                ),
+            ));
+        }
+    }
     let mut seq = Sequence::new(
         JointMask::of(&slots.iter().map(|(_, j)| *j).collect::<Vec<_>>()),
         SourceInfo {
@@ -377,7 +466,12 @@ pub fn to_sequence(path: &Path, bvh: &Bvh, opts: &BvhOptions) -> Result<Sequence
         }
         seq.frames.push(f);
     }
-    Ok(seq)
+    super::check_read(path, seq)
+}
+
+/// In-memory twin of [`read`]: the text of a BVH file, its path only for messages.
+pub fn parse(path: &Path, text: &str, opts: &BvhOptions) -> Result<Sequence> {
+    to_sequence(path, &Bvh::parse(path, text)?, opts)
 }
 
 #[cfg(test)]

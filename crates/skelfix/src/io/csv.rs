@@ -8,7 +8,9 @@
 //! Lines starting with `#` are comments. The header names the joints present (Kinect v2 SDK
 //! names, any order, any subset). A `_state` column is optional (absent: tracked). A not-tracked
 //! joint may leave x, y, z empty. NaN, infinities and non-numbers are errors naming the line and
-//! column; so is a row whose field count differs from the header's.
+//! column; so is a row whose field count differs from the header's, a header column that is
+//! not a Kinect v2 joint (a misspelt joint would otherwise be lost), a column given twice, and a
+//! `_state` outside 0/1/2 and the SDK words.
 
 use super::text::{parse_number, read_text};
 use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
@@ -16,7 +18,7 @@ use crate::{Error, Result, Vec3};
 use std::fmt::Write as _;
 use std::path::Path;
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 enum Column {
     Time,
     Coord(JointId, usize),
@@ -39,45 +41,77 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
     let mut joints = JointMask::EMPTY;
     let mut has_state = JointMask::EMPTY;
     for name in header.split(',').map(str::trim) {
-        if name.eq_ignore_ascii_case("time") {
-            cols.push(Column::Time);
-            continue;
+        let col = header_column(path, hline + 1, name)?;
+        // Two columns for one value: which one wins would be arbitrary, so neither does.
+        if let Some(k) = cols.iter().position(|c| *c == col) {
+            return Err(Error::parse(
+                path,
+                hline + 1,
+                format!(
+                    "header column {} ({name:?}) repeats column {}",
+                    cols.len() + 1,
+                    k + 1
+                ),
+            ));
         }
-        let (joint, suffix) = name.rsplit_once('_').ok_or_else(|| {
-            Error::parse(
-                path,
-                hline + 1,
-                format!("header column {name:?} is not <Joint>_<x|y|z|state>"),
-            )
-        })?;
-        let j = JointId::from_name(joint).ok_or_else(|| {
-            Error::parse(
-                path,
-                hline + 1,
-                format!("header column {name:?}: {joint:?} is not a Kinect v2 joint"),
-            )
-        })?;
-        joints.insert(j);
-        cols.push(match suffix.to_ascii_lowercase().as_str() {
-            "x" => Column::Coord(j, 0),
-            "y" => Column::Coord(j, 1),
-            "z" => Column::Coord(j, 2),
-            "state" => {
+        match col {
+            Column::Coord(j, _) => joints.insert(j),
+            Column::State(j) => {
+                joints.insert(j);
                 has_state.insert(j);
-                Column::State(j)
             }
-            _ => {
-                return Err(Error::parse(
-                    path,
-                    hline + 1,
-                    format!("header column {name:?}: unknown suffix {suffix:?}"),
-                ))
-            }
-        });
+            Column::Time => {}
+        }
+        cols.push(col);
     }
     if !cols.iter().any(|c| matches!(c, Column::Time)) {
         return Err(Error::parse(path, hline + 1, "header has no `time` column"));
     }
+    parse_rows(path, header, lines, cols, joints, has_state)
+}
+
+/// One header name to the value it holds.
+fn header_column(path: &Path, line: usize, name: &str) -> Result<Column> {
+    if name.eq_ignore_ascii_case("time") {
+        return Ok(Column::Time);
+    }
+    let (joint, suffix) = name.rsplit_once('_').ok_or_else(|| {
+        Error::parse(
+            path,
+            line,
+            format!("header column {name:?} is not <Joint>_<x|y|z|state>"),
+        )
+    })?;
+    let j = JointId::from_name(joint).ok_or_else(|| {
+        Error::parse(
+            path,
+            line,
+            format!("header column {name:?}: {joint:?} is not a Kinect v2 joint"),
+        )
+    })?;
+    Ok(match suffix.to_ascii_lowercase().as_str() {
+        "x" => Column::Coord(j, 0),
+        "y" => Column::Coord(j, 1),
+        "z" => Column::Coord(j, 2),
+        "state" => Column::State(j),
+        _ => {
+            return Err(Error::parse(
+                path,
+                line,
+                format!("header column {name:?}: unknown suffix {suffix:?}"),
+            ))
+        }
+    })
+}
+
+fn parse_rows<'a>(
+    path: &Path,
+    header: &str,
+    lines: impl Iterator<Item = (usize, &'a str)>,
+    cols: Vec<Column>,
+    joints: JointMask,
+    has_state: JointMask,
+) -> Result<Sequence> {
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let mut seq = Sequence::new(
         joints,
@@ -142,14 +176,14 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
         }
         seq.frames.push(f);
     }
-    seq.validate()
-        .map_err(|e| Error::format(path, e.to_string()))?;
-    Ok(seq)
+    super::check_read(path, seq)
 }
 
-/// Writes the canonical CSV with the joints the sequence carries.
+/// Writes the canonical CSV with the joints the sequence carries: all or nothing (see
+/// [`super::write_atomic`]); a non-finite value is an error and nothing is written.
 pub fn write(path: &Path, seq: &Sequence) -> Result<()> {
-    std::fs::write(path, to_string(seq)).map_err(|e| Error::io(path, e))
+    super::check_writable(path, seq)?;
+    super::write_atomic(path, to_string(seq).as_bytes())
 }
 
 pub fn to_string(seq: &Sequence) -> String {

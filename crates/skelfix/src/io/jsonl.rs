@@ -1,7 +1,9 @@
 //! JSON Lines, for streams: one frame a line,
 //! `{"time": 0.033, "joints": {"SpineBase": {"pos": [x, y, z], "state": "tracked"}, ...}}`.
 //! Metres and seconds; joints by Kinect v2 SDK name; a joint absent from a line is not tracked
-//! in that frame. `state` may be omitted (tracked).
+//! in that frame. `state` may be omitted (tracked); otherwise it is `tracked`, `inferred` or
+//! `not_tracked` (anything else, numbers included, is an error naming the line). A joint named
+//! twice in one line is an error (which one is right cannot be told).
 
 use super::text::read_text;
 use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
@@ -21,10 +23,43 @@ fn tracked() -> TrackingState {
     TrackingState::Tracked
 }
 
-#[derive(Serialize, Deserialize)]
+#[derive(Serialize)]
 struct FrameRecord {
     time: f64,
     joints: BTreeMap<String, JointRecord>,
+}
+
+/// The reading side of [`FrameRecord`]: joints kept in file order with repeats, so a joint
+/// given twice is reported instead of the last copy silently winning.
+#[derive(Deserialize)]
+struct FrameIn {
+    time: f64,
+    joints: Entries,
+}
+
+struct Entries(Vec<(String, JointRecord)>);
+
+impl<'de> Deserialize<'de> for Entries {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Entries;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object of joints")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut m: A,
+            ) -> std::result::Result<Entries, A::Error> {
+                let mut v = Vec::new();
+                while let Some(e) = m.next_entry()? {
+                    v.push(e);
+                }
+                Ok(Entries(v))
+            }
+        }
+        d.deserialize_map(V)
+    }
 }
 
 pub fn read(path: &Path) -> Result<Sequence> {
@@ -33,17 +68,24 @@ pub fn read(path: &Path) -> Result<Sequence> {
 
 /// Parses one JSON line into a frame (the streaming path uses this directly).
 pub fn parse_line(path: &Path, line_no: usize, line: &str) -> Result<(Frame, JointMask)> {
-    let rec: FrameRecord = serde_json::from_str(line)
+    let rec: FrameIn = serde_json::from_str(line)
         .map_err(|e| Error::parse(path, line_no, format!("column {}: {e}", e.column())))?;
     if !rec.time.is_finite() {
         return Err(Error::parse(path, line_no, "time is not finite"));
     }
     let mut f = Frame::at(rec.time);
     let mut mask = JointMask::EMPTY;
-    for (name, j) in rec.joints {
+    for (name, j) in rec.joints.0 {
         let id = JointId::from_name(&name).ok_or_else(|| {
             Error::parse(path, line_no, format!("{name:?} is not a Kinect v2 joint"))
         })?;
+        if mask.contains(id) {
+            return Err(Error::parse(
+                path,
+                line_no,
+                format!("joint {name:?} ({}) is given twice", id.name()),
+            ));
+        }
         let p = Vec3::from_array(j.pos);
         if !p.is_finite() {
             return Err(Error::parse(
@@ -74,9 +116,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
         seq.joints = JointMask(seq.joints.0 | mask.0);
         seq.frames.push(f);
     }
-    seq.validate()
-        .map_err(|e| Error::format(path, e.to_string()))?;
-    Ok(seq)
+    super::check_read(path, seq)
 }
 
 /// One frame as a JSON line (no trailing newline).
@@ -101,13 +141,16 @@ pub fn frame_to_line(f: &Frame, joints: JointMask) -> String {
     serde_json::to_string(&rec).unwrap_or_default()
 }
 
+/// Writes one line a frame: all or nothing (see [`super::write_atomic`]); a non-finite value is
+/// an error and nothing is written.
 pub fn write(path: &Path, seq: &Sequence) -> Result<()> {
+    super::check_writable(path, seq)?;
     let mut s = String::new();
     for f in &seq.frames {
         s.push_str(&frame_to_line(f, seq.joints));
         s.push('\n');
     }
-    std::fs::write(path, s).map_err(|e| Error::io(path, e))
+    super::write_atomic(path, s.as_bytes())
 }
 
 #[cfg(test)]

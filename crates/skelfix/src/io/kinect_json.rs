@@ -4,6 +4,10 @@
 //! A directory of such files (`frame_1.json`, `frame_2.json`, ...) is a sequence, ordered by
 //! the number in the name. `Timestamp` is in .NET ticks (100 ns); without it frames are 1/30 s
 //! apart. The body read is the first tracked one.
+//!
+//! `TrackingState` is the SDK word, the code 0/1/2 or a boolean; any other value (258, -1,
+//! "Maybe", null) is an error naming the file and joint, and so is a `JointType` given twice in
+//! one body.
 
 use super::text::read_text;
 use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
@@ -69,6 +73,7 @@ pub fn parse_frame(path: &Path, text: &str) -> Result<(Option<f64>, Option<Frame
         .and_then(Value::as_array)
         .ok_or_else(|| Error::format(path, "tracked body without a \"Joints\" array"))?;
     let mut f = Frame::default();
+    let mut seen = JointMask::EMPTY;
     for (k, j) in joints.iter().enumerate() {
         let jt = j
             .get("JointType")
@@ -84,17 +89,38 @@ pub fn parse_frame(path: &Path, text: &str) -> Result<(Option<f64>, Option<Frame
                 format!("joint {k}: JointType {jt} is not a Kinect v2 joint"),
             )
         })?;
+        if seen.contains(id) {
+            return Err(Error::format(
+                path,
+                format!("joint {k}: JointType {jt} is given twice in the body"),
+            ));
+        }
+        seen.insert(id);
         let state = match j.get("TrackingState") {
             Some(Value::String(s)) => TrackingState::parse(s),
-            Some(Value::Number(n)) => n.as_u64().and_then(|c| TrackingState::from_code(c as u8)),
+            // A code must be exactly 0, 1 or 2: a cast to u8 would turn 258 into 2 (tracked).
+            Some(Value::Number(n)) => n
+                .as_u64()
+                .and_then(|c| u8::try_from(c).ok())
+                .and_then(TrackingState::from_code),
             Some(Value::Bool(b)) => Some(if *b {
                 TrackingState::Tracked
             } else {
                 TrackingState::NotTracked
             }),
-            _ => Some(TrackingState::Tracked),
+            None => Some(TrackingState::Tracked),
+            Some(_) => None,
         }
-        .ok_or_else(|| Error::format(path, format!("joint {}: bad TrackingState", id.name())))?;
+        .ok_or_else(|| {
+            Error::format(
+                path,
+                format!(
+                    "joint {}: TrackingState {} is not 0, 1, 2, NotTracked, Inferred or Tracked",
+                    id.name(),
+                    j.get("TrackingState").unwrap_or(&Value::Null)
+                ),
+            )
+        })?;
         let pos = j
             .get("Position")
             .ok_or_else(|| Error::format(path, format!("joint {}: no Position", id.name())))?;
@@ -118,6 +144,12 @@ pub fn parse_frame(path: &Path, text: &str) -> Result<(Option<f64>, Option<Frame
     Ok((ticks, Some(f)))
 }
 
+/// One frame file's text as a one-frame sequence (the in-memory twin of [`read`] on a file).
+pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
+    let (ticks, frame) = parse_frame(path, text)?;
+    sequence(path, vec![(ticks, frame)])
+}
+
 /// Reads a frame file or a directory of them.
 pub fn read(path: &Path) -> Result<Sequence> {
     let files = if path.is_dir() {
@@ -128,6 +160,14 @@ pub fn read(path: &Path) -> Result<Sequence> {
     if files.is_empty() {
         return Err(Error::format(path, "no .json frame files"));
     }
+    let mut frames = Vec::new();
+    for file in &files {
+        frames.push(parse_frame(file, &read_text(file)?)?);
+    }
+    sequence(path, frames)
+}
+
+fn sequence(path: &Path, frames: Vec<(Option<f64>, Option<Frame>)>) -> Result<Sequence> {
     let mut seq = Sequence::new(
         JointMask::ALL,
         SourceInfo {
@@ -136,8 +176,7 @@ pub fn read(path: &Path) -> Result<Sequence> {
         },
     );
     let mut t0 = None;
-    for (i, file) in files.iter().enumerate() {
-        let (ticks, frame) = parse_frame(file, &read_text(file)?)?;
+    for (i, (ticks, frame)) in frames.into_iter().enumerate() {
         let time = match ticks {
             Some(t) => {
                 let base = *t0.get_or_insert(t);
@@ -149,7 +188,5 @@ pub fn read(path: &Path) -> Result<Sequence> {
         f.time = time;
         seq.frames.push(f);
     }
-    seq.validate()
-        .map_err(|e| Error::format(path, e.to_string()))?;
-    Ok(seq)
+    super::check_read(path, seq)
 }

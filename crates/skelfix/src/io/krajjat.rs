@@ -2,6 +2,12 @@
 //! `key<TAB>value` lines, then a `Timestamp<TAB>Head_X<TAB>Head_Y...` row, then one frame a row
 //! (timestamp in seconds, metres). Joint names go through a joint map (Kinect v2 by default),
 //! so other trackers' TSV exports read the same way. Empty cells mean a joint was lost.
+//!
+//! Every column must be `<joint>_<X|Y|Z>` with a joint the map knows: under the default Kinect
+//! v2 map an unknown column (a misspelt joint) is an error naming it; under a user-given map the
+//! columns it does not cover are named in one warning on stderr (a foreign rig's extra markers
+//! are expected) and skipped. A column repeated, or two source joints landing on the same
+//! Kinect joint and axis, is an error naming both columns.
 
 use super::joint_map::JointMap;
 use super::text::{parse_number, read_text};
@@ -18,6 +24,8 @@ pub fn parse(path: &Path, text: &str, map: Option<&JointMap>) -> Result<Sequence
         name: "kinect-v2".into(),
         joints: Default::default(),
     });
+    // Only a map the user chose may leave columns out on purpose.
+    let strict = map.is_none();
     let map = map.unwrap_or(&default_map);
     let mut lines = text.lines().enumerate();
     let (hline, header) = lines
@@ -31,7 +39,8 @@ pub fn parse(path: &Path, text: &str, map: Option<&JointMap>) -> Result<Sequence
     let cols: Vec<&str> = header.split('\t').collect();
     let mut slots: Vec<Option<(JointId, usize)>> = vec![None];
     let mut mask = JointMask::EMPTY;
-    for c in &cols[1..] {
+    let mut skipped: Vec<&str> = Vec::new();
+    for (k, c) in cols.iter().enumerate().skip(1) {
         let slot = c.rsplit_once('_').and_then(|(name, axis)| {
             let a = match axis.to_ascii_uppercase().as_str() {
                 "X" => 0,
@@ -43,10 +52,46 @@ pub fn parse(path: &Path, text: &str, map: Option<&JointMap>) -> Result<Sequence
                 .or_else(|| JointId::from_name(name))
                 .map(|j| (j, a))
         });
-        if let Some((j, _)) = slot {
-            mask.insert(j);
+        match slot {
+            Some((j, a)) => {
+                if let Some(prev) = slots.iter().position(|s| *s == Some((j, a))) {
+                    return Err(Error::parse(
+                        path,
+                        hline + 1,
+                        format!(
+                            "column {} ({c:?}) and column {} ({:?}) both give {}_{}",
+                            k + 1,
+                            prev + 1,
+                            cols[prev],
+                            j.name(),
+                            ["X", "Y", "Z"][a]
+                        ),
+                    ));
+                }
+                mask.insert(j);
+            }
+            None if strict => {
+                return Err(Error::parse(
+                    path,
+                    hline + 1,
+                    format!(
+                        "column {} ({c:?}) is not <Kinect v2 joint>_<X|Y|Z>; pass a joint map for another tracker's names",
+                        k + 1
+                    ),
+                ))
+            }
+            None => skipped.push(c),
         }
         slots.push(slot);
+    }
+    if !skipped.is_empty() {
+        eprintln!(
+            "warning: {}: {} column(s) not in joint map {:?}, skipped: {}",
+            path.display(),
+            skipped.len(),
+            map.name,
+            skipped.join(", ")
+        );
     }
     if mask.is_empty() {
         return Err(Error::parse(
@@ -96,9 +141,7 @@ pub fn parse(path: &Path, text: &str, map: Option<&JointMap>) -> Result<Sequence
         }
         seq.frames.push(f);
     }
-    seq.validate()
-        .map_err(|e| Error::format(path, e.to_string()))?;
-    Ok(seq)
+    super::check_read(path, seq)
 }
 
 #[cfg(test)]

@@ -9,6 +9,11 @@
 //! ```
 //! Joints in Kinect v2 `JointType` order, metres, camera space, 30 Hz. The body read is the one
 //! seen in most frames (by bodyID); frames without it are all not tracked.
+//!
+//! The counts are checked against the file before anything is allocated: a count larger than
+//! the lines left, a joint count other than 25, a bodyID twice in one frame, a tracking state
+//! other than 0, 1 or 2, and any line after the last frame the header declares are errors
+//! naming the line and value.
 
 use super::text::{parse_number, read_text};
 use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
@@ -18,14 +23,21 @@ use std::path::Path;
 
 pub const NTU_RATE: f64 = 30.0;
 
+/// Joints a body has in the published layout.
+const NTU_JOINTS: usize = 25;
+
 struct Lines<'a> {
     it: std::iter::Enumerate<std::str::Lines<'a>>,
     path: &'a Path,
+    /// Lines in the text, and lines consumed so far: what is left bounds every count.
+    total: usize,
+    used: usize,
 }
 
 impl<'a> Lines<'a> {
     fn next(&mut self, what: &str) -> Result<(usize, Vec<&'a str>)> {
         for (i, l) in self.it.by_ref() {
+            self.used = i + 1;
             if !l.trim().is_empty() {
                 return Ok((i + 1, l.split_whitespace().collect()));
             }
@@ -35,15 +47,32 @@ impl<'a> Lines<'a> {
             format!("unexpected end of file: expected {what}"),
         ))
     }
-    fn count(&mut self, what: &str) -> Result<usize> {
+    /// A count, each item of which needs at least `lines_each` more lines: a count the rest of
+    /// the file cannot hold is an error before anything is sized by it.
+    fn count(&mut self, what: &str, lines_each: usize) -> Result<usize> {
         let (n, f) = self.next(what)?;
-        f.first().and_then(|t| t.parse().ok()).ok_or_else(|| {
+        let c: usize = match f[..] {
+            [t] => t.parse().ok(),
+            _ => None,
+        }
+        .ok_or_else(|| {
             Error::parse(
                 self.path,
                 n,
                 format!("expected {what} (an integer), found {:?}", f.join(" ")),
             )
-        })
+        })?;
+        let left = self.total - self.used;
+        if c.saturating_mul(lines_each) > left {
+            return Err(Error::parse(
+                self.path,
+                n,
+                format!(
+                    "{what} is {c}, but only {left} lines follow (each needs at least {lines_each}): truncated or corrupt"
+                ),
+            ));
+        }
+        Ok(c)
     }
 }
 
@@ -55,12 +84,15 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
     let mut lines = Lines {
         it: text.lines().enumerate(),
         path,
+        total: text.lines().count(),
+        used: 0,
     };
-    let n_frames = lines.count("the frame count")?;
+    let n_frames = lines.count("the frame count", 1)?;
     let mut frames: Vec<Vec<(String, Frame)>> = Vec::with_capacity(n_frames);
     for fi in 0..n_frames {
-        let n_bodies = lines.count(&format!("the body count of frame {fi}"))?;
-        let mut bodies = Vec::with_capacity(n_bodies);
+        // A body is an info line, a joint count and its joints.
+        let n_bodies = lines.count(&format!("the body count of frame {fi}"), 2 + NTU_JOINTS)?;
+        let mut bodies: Vec<(String, Frame)> = Vec::with_capacity(n_bodies);
         for _ in 0..n_bodies {
             let (bl, info) = lines.next("a body info line")?;
             if info.len() != 10 {
@@ -71,7 +103,21 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
                 ));
             }
             let id = info[0].to_string();
-            let n_joints = lines.count("the joint count")?;
+            if bodies.iter().any(|(b, _)| *b == id) {
+                return Err(Error::parse(
+                    path,
+                    bl,
+                    format!("bodyID {id} appears twice in frame {fi}"),
+                ));
+            }
+            let n_joints = lines.count("the joint count", 1)?;
+            if n_joints != NTU_JOINTS {
+                return Err(Error::parse(
+                    path,
+                    lines.used,
+                    format!("joint count {n_joints}, an NTU body has {NTU_JOINTS}"),
+                ));
+            }
             let mut f = Frame::at(fi as f64 / NTU_RATE);
             for k in 0..n_joints {
                 let (jl, v) = lines.next("a joint line")?;
@@ -86,13 +132,19 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
                     parse_number(path, jl, v[c], &|| format!("joint {k} value {}", c + 1))
                 };
                 let p = Vec3::new(num(0)?, num(1)?, num(2)?);
-                let state = TrackingState::from_code(num(11)? as u8).ok_or_else(|| {
-                    Error::parse(
-                        path,
-                        jl,
-                        format!("tracking state {:?} is not 0, 1 or 2", v[11]),
-                    )
-                })?;
+                // Exactly 0, 1 or 2: a cast would turn 258 or 2.5 into a valid state.
+                let code = num(11)?;
+                let state = [0.0, 1.0, 2.0]
+                    .iter()
+                    .position(|c| *c == code)
+                    .and_then(|c| TrackingState::from_code(c as u8))
+                    .ok_or_else(|| {
+                        Error::parse(
+                            path,
+                            jl,
+                            format!("joint {k}: tracking state {:?} is not 0, 1 or 2", v[11]),
+                        )
+                    })?;
                 if let Some(j) = JointId::from_index(k) {
                     f.set(j, p, state);
                 }
@@ -100,6 +152,13 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
             bodies.push((id, f));
         }
         frames.push(bodies);
+    }
+    if let Ok((extra, _)) = lines.next("") {
+        return Err(Error::parse(
+            path,
+            extra,
+            format!("data after the last of the {n_frames} frames the header declares"),
+        ));
     }
     let mut seen: HashMap<&str, usize> = HashMap::new();
     for b in frames.iter().flatten() {
@@ -124,7 +183,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
             .unwrap_or_else(|| Frame::at(fi as f64 / NTU_RATE));
         seq.frames.push(f);
     }
-    Ok(seq)
+    super::check_read(path, seq)
 }
 
 #[cfg(test)]
@@ -175,7 +234,24 @@ mod tests {
         let text = fixture();
         let cut: String = text.lines().take(20).collect::<Vec<_>>().join("\n");
         let e = parse(p, &cut).unwrap_err().to_string();
-        assert!(e.contains("unexpected end of file"), "{e}");
+        assert!(
+            e.contains("bad.skeleton:2") && e.contains("truncated"),
+            "{e}"
+        );
+        // Counts the rest of the file cannot hold stop before anything is sized by them.
+        let e = parse(p, &text.replacen("2\n", "1000000000000000\n", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.skeleton:1") && e.contains("1000000000000000"),
+            "{e}"
+        );
+        let e = parse(p, &format!("{text}1\n")).unwrap_err().to_string();
+        assert!(e.contains("after the last of the 2 frames"), "{e}");
+        let e = parse(p, &text.replacen("0.1 0.1 0.1 2\n", "0.1 0.1 0.1 258\n", 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.skeleton:5") && e.contains("258"), "{e}");
         let bad = text.replacen("3.1 250.1", "nan 250.1", 1);
         let e = parse(p, &bad).unwrap_err().to_string();
         assert!(

@@ -11,12 +11,23 @@ pub fn read_text(path: &Path) -> Result<String> {
     decode_text(path, bytes)
 }
 
-pub(crate) fn decode_text(path: &Path, bytes: Vec<u8>) -> Result<String> {
+/// Largest text a file may decompress to (a gzip bomb is refused, not followed into memory).
+pub const MAX_TEXT_BYTES: u64 = 1 << 30;
+
+/// In-memory twin of [`read_text`]: the file's bytes, its path only for messages.
+pub fn decode_text(path: &Path, bytes: Vec<u8>) -> Result<String> {
     let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
-        let mut out = Vec::with_capacity(bytes.len() * 4);
+        let mut out = Vec::with_capacity(bytes.len().saturating_mul(4));
         flate2::read::MultiGzDecoder::new(&bytes[..])
+            .take(MAX_TEXT_BYTES + 1)
             .read_to_end(&mut out)
             .map_err(|e| Error::format(path, format!("truncated or corrupt gzip stream: {e}")))?;
+        if out.len() as u64 > MAX_TEXT_BYTES {
+            return Err(Error::format(
+                path,
+                format!("gzip stream decompresses to more than {MAX_TEXT_BYTES} bytes"),
+            ));
+        }
         out
     } else {
         bytes

@@ -1,5 +1,9 @@
 //! UI-PRMD (Vakanski et al., Data 2018): Kinect v2 positions + angles, and Vicon markers.
 //! Formats and forward kinematics as verified in `shared/data/ui-prmd/SOURCE.md`.
+//!
+//! Each reader has an in-memory twin (`parse_*`, the file's text and its path for messages).
+//! Values that pass the column checks but overflow the forward kinematics, or land beyond
+//! [`super::MAX_COORD_M`], are errors naming the frame and joint.
 
 use super::text::{parse_number, read_text};
 use crate::math::{Mat3, Vec3};
@@ -52,8 +56,7 @@ pub fn kinect_joint_mask() -> JointMask {
     )
 }
 
-fn read_matrix(path: &Path, columns: usize) -> Result<Vec<Vec<f64>>> {
-    let text = read_text(path)?;
+fn parse_matrix(path: &Path, text: &str, columns: usize) -> Result<Vec<Vec<f64>>> {
     let mut rows = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
@@ -102,8 +105,23 @@ pub fn angles_path_for(positions: &Path) -> Option<PathBuf> {
 /// 180 degrees about y. Times are `i / 30` s. The files carry no tracking states, so every joint
 /// is marked tracked.
 pub fn read_kinect(positions: &Path, angles: &Path) -> Result<Sequence> {
-    let pos = read_matrix(positions, 66)?;
-    let ang = read_matrix(angles, 66)?;
+    parse_kinect(
+        positions,
+        &read_text(positions)?,
+        angles,
+        &read_text(angles)?,
+    )
+}
+
+/// In-memory twin of [`read_kinect`]: both files' texts, their paths only for messages.
+pub fn parse_kinect(
+    positions: &Path,
+    positions_text: &str,
+    angles: &Path,
+    angles_text: &str,
+) -> Result<Sequence> {
+    let pos = parse_matrix(positions, positions_text, 66)?;
+    let ang = parse_matrix(angles, angles_text, 66)?;
     if pos.len() != ang.len() {
         return Err(Error::format(
             angles,
@@ -149,7 +167,7 @@ pub fn read_kinect(positions: &Path, angles: &Path) -> Result<Sequence> {
         }
         seq.frames.push(f);
     }
-    Ok(seq)
+    super::check_read(positions, seq)
 }
 
 /// Plug-in Gait marker names in file order (SOURCE.md "Vicon files").
@@ -172,7 +190,12 @@ pub struct ViconMarkers {
 
 impl ViconMarkers {
     pub fn read(path: &Path) -> Result<ViconMarkers> {
-        let rows = read_matrix(path, 117)?;
+        Self::parse(path, &read_text(path)?)
+    }
+
+    /// In-memory twin of [`ViconMarkers::read`].
+    pub fn parse(path: &Path, text: &str) -> Result<ViconMarkers> {
+        let rows = parse_matrix(path, text, 117)?;
         let frames = rows
             .iter()
             .map(|r| {
@@ -402,10 +425,15 @@ pub fn vicon_joint_centres(markers: &ViconMarkers) -> Sequence {
 
 /// Reads a Vicon file straight to joint centres (no gap filling across files).
 pub fn read_vicon(path: &Path) -> Result<Sequence> {
-    let mut m = ViconMarkers::read(path)?;
+    parse_vicon(path, &read_text(path)?)
+}
+
+/// In-memory twin of [`read_vicon`].
+pub fn parse_vicon(path: &Path, text: &str) -> Result<Sequence> {
+    let mut m = ViconMarkers::parse(path, text)?;
     let own = m.clone();
     m.fill_cluster_gaps(&own);
-    Ok(vicon_joint_centres(&m))
+    super::check_read(path, vicon_joint_centres(&m))
 }
 
 /// Repetition id parsed from a UI-PRMD file name: (exercise, subject, repetition), 1-based.

@@ -96,6 +96,38 @@ pub fn frame_errors(raw: &Sequence, truth: &Sequence) -> Vec<Option<f64>> {
         .collect()
 }
 
+/// Adds the Euclidean errors (m) of `est` against `truth` to `acc` (sum, count): frame by frame
+/// as far as the shorter goes, over the 16 paper joints, wherever both have the joint. Unlike
+/// [`Accumulator`], which takes only frames where all 16 are present on both sides. Several
+/// pairs added to one `acc` pool into one mean ([`mean_error`]).
+pub fn add_joint_errors(acc: &mut (f64, usize), est: &Sequence, truth: &Sequence) {
+    for (fa, fb) in est.frames.iter().zip(&truth.frames) {
+        for j in PAPER_JOINTS {
+            if let (Some(p), Some(q)) = (fa.get(j), fb.get(j)) {
+                acc.0 += (p - q).norm();
+                acc.1 += 1;
+            }
+        }
+    }
+}
+
+/// The mean of errors summed by [`add_joint_errors`]; NaN for none.
+pub fn mean_error((sum, n): (f64, usize)) -> f64 {
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
+}
+
+/// APE over the paper joints wherever both sequences have them (m; NaN for no pair): the
+/// dataset builder's per-repetition error and the refiners' test score.
+pub fn ape_where_present(est: &Sequence, truth: &Sequence) -> f64 {
+    let mut acc = (0.0, 0);
+    add_joint_errors(&mut acc, est, truth);
+    mean_error(acc)
+}
+
 fn dist(a: &PoseVector, b: &PoseVector, slot: usize) -> f64 {
     let d = |k: usize| a[3 * slot + k] - b[3 * slot + k];
     (d(0) * d(0) + d(1) * d(1) + d(2) * d(2)).sqrt()

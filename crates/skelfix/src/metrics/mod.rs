@@ -2,6 +2,7 @@
 //! variation, tracking-state counts) used by `inspect`.
 
 pub mod accuracy;
+pub mod naturalness;
 
 pub use accuracy::{Accumulator, Metrics};
 

@@ -5,6 +5,9 @@
 pub mod baselines;
 pub mod drnn;
 pub mod fusion;
+pub mod guarded;
+pub mod methods;
+pub mod sanitise;
 
 use crate::skeleton::{Frame, Sequence};
 use crate::Result;
@@ -28,6 +31,27 @@ pub fn run(r: &mut dyn Refiner, seq: &Sequence) -> Result<Sequence> {
         out.frames.push(r.step(f)?);
     }
     Ok(out)
+}
+
+/// The frame rate every method works at (Hz): the networks were trained on 30 Hz Kinect
+/// frames, and the classic filters' defaults are documented for it.
+pub const WORKING_RATE_HZ: f64 = 30.0;
+
+/// The input as the methods take it: resampled to [`WORKING_RATE_HZ`] when its median rate
+/// differs by more than 5% (a Kinect v2 that dropped frames, a 15 Hz or 60 Hz source); `None`
+/// when it is already at that rate. Resampling interpolates across short gaps (see
+/// [`crate::skeleton::resample`]).
+pub fn at_working_rate(seq: &Sequence) -> Result<Option<Sequence>> {
+    match seq.rate() {
+        Some(rate) if (rate - WORKING_RATE_HZ).abs() > 0.05 * WORKING_RATE_HZ => {
+            let opts = crate::skeleton::ResampleOptions {
+                rate: WORKING_RATE_HZ,
+                ..Default::default()
+            };
+            Ok(Some(crate::skeleton::resample(seq, &opts)?))
+        }
+        _ => Ok(None),
+    }
 }
 
 /// Raw input, unchanged (the `kinect` baseline of every table).

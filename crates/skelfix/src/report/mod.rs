@@ -11,7 +11,7 @@ pub mod charts;
 use crate::dataset::{PairedDataset, Split};
 use crate::experiment::{EvalReport, MethodResult};
 use crate::metrics::accuracy::frame_errors;
-use crate::refine::fusion::TRACKERS;
+use crate::refine::methods::{self, Figure, MethodFamily};
 use crate::refine::{run, Refiner};
 use crate::skeleton::joints::paper_parent_slots;
 use crate::skeleton::{Sequence, PAPER_JOINTS};
@@ -21,25 +21,6 @@ use charts::{color, Point, Series, SkeletonPanel};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// The paper's numbers (Sec. 6.2, Fig. 3 and 4; its own data, not UI-PRMD): APE (m), AJE
-/// (m/frame^3), or what the text says where it gives no number.
-pub const PAPER_RESULTS: [(&str, Option<f64>, Option<f64>, &str); 9] = [
-    ("kinect", Some(0.058), Some(0.0063), ""),
-    ("pdrnn", Some(0.026), Some(0.006), ""),
-    ("sknn", Some(0.0427), Some(0.0016), ""),
-    ("kf", Some(0.0297), Some(0.0016), ""),
-    ("sknnkf", Some(0.0454), Some(0.0011), ""),
-    ("sknn-pdrnn", None, None, "APE above Kinect's"),
-    ("sknn-vdrnn", None, None, "no number given"),
-    ("naive-sknn", None, None, "small AJE reduction"),
-    (
-        "kf-pdrnn",
-        None,
-        None,
-        "APE above Kinect's; AJE near the fused methods'",
-    ),
-];
 
 /// How to reproduce a report.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -159,18 +140,28 @@ fn sig(v: f64) -> String {
     }
 }
 
-fn kind(name: &str) -> &'static str {
-    if TRACKERS.contains(&name) {
-        if name == "kinect" {
-            "raw"
-        } else {
-            "paper tracker"
-        }
-    } else if name.ends_with("-tuned") {
-        "baseline, tuned"
+/// The registry's family of a result (a method the registry no longer knows counts as raw).
+fn family(name: &str) -> MethodFamily {
+    methods::get(name).map_or(MethodFamily::Raw, |m| m.family)
+}
+
+/// The paper's APE (m) or AJE (m/frame^3) for a method, where it gives one.
+fn paper_value(name: &str, ape: bool) -> Option<f64> {
+    let p = methods::get(name).ok()?.paper?;
+    if ape {
+        p.ape_m
     } else {
-        "baseline"
+        p.aje_m_per_frame3
     }
+}
+
+/// The methods the registry shows in `figure`, in its order.
+fn shown_in(figure: Figure) -> Vec<&'static str> {
+    methods::METHODS
+        .iter()
+        .filter(|m| m.shown_in(figure))
+        .map(|m| m.id)
+        .collect()
 }
 
 /// A figure file pair written by [`write`].
@@ -183,12 +174,7 @@ pub struct FigureFile {
 fn figures(report: &EvalReport, worst: &[WorstFrame]) -> Vec<FigureFile> {
     let ms = &report.methods;
     let names: Vec<String> = ms.iter().map(|m| m.name.clone()).collect();
-    let paper = |name: &str, ape: bool| {
-        PAPER_RESULTS
-            .iter()
-            .find(|p| p.0 == name)
-            .and_then(|p| if ape { p.1 } else { p.2 })
-    };
+    let paper = paper_value;
     let mut figs = Vec::new();
     // Fig. 3 / 4 analogues.
     for (stem, ape) in [("ape", true), ("aje", false)] {
@@ -271,19 +257,12 @@ fn figures(report: &EvalReport, worst: &[WorstFrame]) -> Vec<FigureFile> {
     for (stem, set, what) in [
         (
             "jerk_histogram_paper",
-            vec!["kinect", "pdrnn", "sknn", "kf", "sknnkf"],
+            shown_in(Figure::JerkHistogramPaper),
             "the paper's trackers (Fig. 5 analogue)",
         ),
         (
             "jerk_histogram_baselines",
-            vec![
-                "kinect",
-                "sknnkf",
-                "holt-tuned",
-                "one-euro-tuned",
-                "kalman-cv-tuned",
-                "savgol-tuned",
-            ],
+            shown_in(Figure::JerkHistogramBaselines),
             "sknnkf against the tuned classic filters (Fig. 6 analogue)",
         ),
     ] {
@@ -313,11 +292,12 @@ fn figures(report: &EvalReport, worst: &[WorstFrame]) -> Vec<FigureFile> {
             label: format!("{} ({:.0} us)", m.name, m.median_step_us),
             x: m.metrics.ape_m * 1000.0,
             y: m.metrics.aje_m_per_frame3,
-            color: match kind(&m.name) {
-                "raw" => Color::BLACK,
-                "paper tracker" => color(0),
-                "baseline" => color(1),
-                _ => color(2),
+            color: match family(&m.name) {
+                MethodFamily::Raw => Color::BLACK,
+                MethodFamily::Paper => color(0),
+                MethodFamily::Baseline => color(1),
+                MethodFamily::Tuned => color(2),
+                MethodFamily::Guarded => color(3),
             },
         })
         .collect();
@@ -334,7 +314,7 @@ fn figures(report: &EvalReport, worst: &[WorstFrame]) -> Vec<FigureFile> {
     });
     // Per-joint APE.
     let joints: Vec<String> = PAPER_JOINTS.iter().map(|j| j.name().to_string()).collect();
-    let per_joint: Vec<Series> = ["kinect", "pdrnn", "kf", "sknnkf", "holt-tuned"]
+    let per_joint: Vec<Series> = shown_in(Figure::PerJointApe)
         .iter()
         .filter_map(|w| ms.iter().find(|m| m.name == *w))
         .enumerate()
@@ -456,10 +436,10 @@ fn verdicts(ms: &[MethodResult]) -> Vec<String> {
         let best_tracker = cands
             .iter()
             .copied()
-            .filter(|m| TRACKERS.contains(&m.name.as_str()))
+            .filter(|m| family(&m.name) == MethodFamily::Paper)
             .reduce(|a, b| if better(get(b), get(a)) { b } else { a });
         let s = match best_tracker {
-            Some(t) if !TRACKERS.contains(&best.name.as_str()) => format!(
+            Some(t) if family(&best.name) != MethodFamily::Paper => format!(
                 "**{label}: a classic filter wins.** {} reaches {} {unit} against the best paper tracker's {} ({}); its APE is {} mm.",
                 best.name,
                 sig(get(best)),
@@ -519,7 +499,7 @@ fn document(report: &EvalReport, prov: &Provenance, figs: &[FigureFile]) -> Vec<
             let x = &m.metrics;
             vec![
                 m.name.clone(),
-                kind(&m.name).into(),
+                family(&m.name).label().into(),
                 mm(x.ape_m),
                 f5(x.aje_m_per_frame3),
                 format!("{:.1}", x.aje_m_per_s3),
@@ -540,24 +520,28 @@ fn document(report: &EvalReport, prov: &Provenance, figs: &[FigureFile]) -> Vec<
         Some(b) if b > 0.0 && v.is_finite() => format!("{:+.0}%", 100.0 * (v - b) / b),
         _ => "–".into(),
     };
-    let rows = PAPER_RESULTS
+    let pk = (paper_value("kinect", true), paper_value("kinect", false));
+    let rows = methods::METHODS
         .iter()
-        .filter_map(|(name, pa, pj, note)| {
+        .filter(|m| m.paper.is_some())
+        .filter_map(|method| {
+            let name = method.id;
+            let p = method.paper?;
+            let (pa, pj, note) = (p.ape_m, p.aje_m_per_frame3, p.note);
             let m = find(ms, name)?;
-            let pk = PAPER_RESULTS[0];
             Some(vec![
                 name.to_string(),
                 mm(m.metrics.ape_m),
                 rel(m.metrics.ape_m, kin.map(|k| k.metrics.ape_m)),
                 pa.map_or("–".into(), mm),
-                pa.map_or("–".into(), |v| rel(v, pk.1)),
+                pa.map_or("–".into(), |v| rel(v, pk.0)),
                 f5(m.metrics.aje_m_per_frame3),
                 rel(
                     m.metrics.aje_m_per_frame3,
                     kin.map(|k| k.metrics.aje_m_per_frame3),
                 ),
                 pj.map_or("–".into(), f5),
-                pj.map_or("–".into(), |v| rel(v, pk.2)),
+                pj.map_or("–".into(), |v| rel(v, pk.1)),
                 note.to_string(),
             ])
         })
@@ -809,6 +793,9 @@ mod tests {
             vec![aje * 0.9, aje * 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         MethodResult {
             name: name.into(),
+            family: family(name),
+            causal: true,
+            lag_frames: 0,
             metrics,
             per_exercise: [(
                 "m01".to_string(),

@@ -14,11 +14,11 @@
 //! The realism check simulates from the test subjects' mocap and compares, statistic by
 //! statistic, with their real Kinect.
 
-use super::kinect::{body_frame, depth_scale, simulate_on_clock, SimConfig};
+use super::kinect::{depth_scale, simulate_on_clock, SimConfig};
 use crate::dataset::PairedRep;
 use crate::math::percentile;
 use crate::metrics::{bone_stats, jerk_norms_per_frame3};
-use crate::skeleton::{JointId, Sequence, TrackingState, N_JOINTS, PAPER_JOINTS};
+use crate::skeleton::{body_frame, JointId, Sequence, TrackingState, N_JOINTS, PAPER_JOINTS};
 use crate::{Error, Result, Vec3};
 use serde::{Deserialize, Serialize};
 

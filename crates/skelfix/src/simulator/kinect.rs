@@ -18,19 +18,24 @@
 //!    segment (capsules) not attached to it, nearer the sensor. Inferred joints then **drift**
 //!    (a random walk) and **snap toward the occluder** (pulled part of the way to the nearest
 //!    point of the occluding segment), the failure users of the SDK report when an arm crosses
-//!    the body.
+//!    the body. In [`super::occlusion`].
 //! 4. **Left/right confusion** when the body is side-on to the sensor (more than 60 degrees) or
 //!    the legs cross: with a small probability per frame the tracker swaps the left and right
-//!    limb joints for a few frames.
+//!    limb joints for a few frames. In `swaps.rs`.
 //! 5. **Brief jumps**: rare single-joint excursions of about 10 cm for one to three frames.
 //! 6. **Dropped frames**: the 30 Hz stream occasionally misses one (the timestamps show a gap).
 //!
 //! Bone lengths vary as a consequence of 1-5 (each joint errs independently). Deterministic for
-//! a seed.
+//! a seed. The body frame of mechanism 1 is [`crate::skeleton::body_frame`]; placing a virtual
+//! sensor for a world-frame clip is [`super::placement`].
 
-use super::body::HIP_DROP;
+use super::occlusion::occluded_error;
+pub use super::occlusion::occluder;
+pub use super::placement::{place_camera, Placement};
+use super::swaps::{confusable, Swaps};
 use crate::rng::Rng;
-use crate::skeleton::{Frame, JointId, Sequence, TrackingState, N_JOINTS};
+pub use crate::skeleton::body_frame;
+use crate::skeleton::{Frame, JointId, Sequence, N_JOINTS};
 use crate::{Error, Result, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -201,130 +206,6 @@ impl SimConfig {
     }
 }
 
-/// The body frame (right, up, forward) of a frame's joints: right from the hips (else the
-/// shoulders), up from SpineBase to SpineShoulder, made orthonormal.
-pub fn body_frame(f: &Frame) -> Option<[Vec3; 3]> {
-    use JointId::*;
-    let pair = |a, b| Some(f.get(b)? - f.get(a)?);
-    let right = pair(HipLeft, HipRight).or_else(|| pair(ShoulderLeft, ShoulderRight))?;
-    let up = pair(SpineBase, SpineShoulder).unwrap_or(Vec3::new(0.0, 1.0, 0.0));
-    let up = up.normalized();
-    let right = (right - up * right.dot(up)).normalized();
-    let fwd = right.cross(up).normalized();
-    (right.is_finite() && up.is_finite() && fwd.is_finite()).then_some([right, up, fwd])
-}
-
-/// The segments that can occlude: (from, to, is it the torso).
-const SEGMENTS: [(JointId, JointId); 9] = {
-    use JointId::*;
-    [
-        (SpineBase, SpineShoulder),
-        (ShoulderLeft, ElbowLeft),
-        (ElbowLeft, WristLeft),
-        (ShoulderRight, ElbowRight),
-        (ElbowRight, WristRight),
-        (HipLeft, KneeLeft),
-        (KneeLeft, AnkleLeft),
-        (HipRight, KneeRight),
-        (KneeRight, AnkleRight),
-    ]
-};
-
-/// Closest points between segment p0-p1 and segment q0-q1: (s, t) parameters.
-fn closest(p0: Vec3, p1: Vec3, q0: Vec3, q1: Vec3) -> (f64, f64) {
-    let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
-    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
-    let c = d1.dot(r);
-    let b = d1.dot(d2);
-    let denom = a * e - b * b;
-    let mut s = if denom > 1e-12 {
-        ((b * f - c * e) / denom).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let mut t = if e > 1e-12 { (b * s + f) / e } else { 0.0 };
-    if t < 0.0 {
-        t = 0.0;
-        s = if a > 1e-12 {
-            (-c / a).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-    } else if t > 1.0 {
-        t = 1.0;
-        s = if a > 1e-12 {
-            ((b - c) / a).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-    }
-    (s, t)
-}
-
-/// The nearest occluder of joint `j` seen from the sensor at the origin: the point on the
-/// occluding segment's axis closest to the ray, or `None` when the joint is visible.
-pub fn occluder(f: &Frame, j: JointId, cfg: &SimConfig) -> Option<Vec3> {
-    let p = f.get(j)?;
-    // The ray stops 2 cm short of the joint: the joint's own surface does not hide it.
-    let end = p * (1.0 - 0.02 / p.norm().max(0.1));
-    let attached = |a: JointId, b: JointId| {
-        a == j || b == j || a.parent() == Some(j) || j.parent() == Some(b) || b.parent() == Some(j)
-    };
-    let mut best: Option<(f64, Vec3)> = None;
-    for (k, (a, b)) in SEGMENTS.iter().enumerate() {
-        let torso = k == 0;
-        if !torso && attached(*a, *b) {
-            continue;
-        }
-        // The torso cannot hide the spine, nor the hips and shoulders on its own surface.
-        if torso
-            && matches!(
-                j,
-                JointId::SpineBase
-                    | JointId::SpineMid
-                    | JointId::SpineShoulder
-                    | JointId::Neck
-                    | JointId::HipLeft
-                    | JointId::HipRight
-                    | JointId::ShoulderLeft
-                    | JointId::ShoulderRight
-            )
-        {
-            continue;
-        }
-        let (Some(qa), Some(qb)) = (f.get(*a), f.get(*b)) else {
-            continue;
-        };
-        let (qa, qb) = if torso {
-            (qa - Vec3::new(0.0, HIP_DROP, 0.0), qb)
-        } else {
-            (qa, qb)
-        };
-        let radius = if torso {
-            cfg.torso_radius_m
-        } else {
-            cfg.limb_radius_m
-        };
-        let (s, t) = closest(Vec3::ZERO, end, qa, qb);
-        let (on_ray, on_seg) = (end * s, qa + (qb - qa) * t);
-        if (on_ray - on_seg).norm() < radius {
-            let d = on_ray.norm();
-            if best.is_none_or(|(bd, _)| d < bd) {
-                best = Some((d, on_seg));
-            }
-        }
-    }
-    if let Some(h) = f.get(JointId::Head) {
-        if j != JointId::Head && j != JointId::Neck {
-            let (s, _) = closest(Vec3::ZERO, end, h, h);
-            if (end * s - h).norm() < cfg.head_radius_m {
-                best = best.or(Some((h.norm(), h)));
-            }
-        }
-    }
-    best.map(|(_, q)| q)
-}
-
 /// Simulates the Kinect stream of `truth` (camera space, metres; any joint subset).
 /// Returns one output frame per input frame, `None` where the frame was dropped.
 pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Option<Frame>>> {
@@ -353,7 +234,7 @@ pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Opti
     let mut chain = [Vec3::ZERO; N_JOINTS];
     let mut occl_err = [Vec3::ZERO; N_JOINTS];
     let mut jump = [(0usize, Vec3::ZERO); N_JOINTS];
-    let mut swap_left = 0usize;
+    let mut swaps = Swaps::default();
     let mut out = Vec::with_capacity(truth.len());
     let mut frame_axes = [
         Vec3::new(1.0, 0.0, 0.0),
@@ -393,17 +274,7 @@ pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Opti
             let offset = right * o.x + up * o.y + fwd * o.z;
             let mut q = p + offset + (chain[i] + white) * depth_scale;
             // Mechanism 3: occlusion.
-            let mut state = TrackingState::Tracked;
-            if let Some(occ) = occluder(f, j, cfg) {
-                state = TrackingState::Inferred;
-                let step =
-                    Vec3::new(rng.normal(), rng.normal(), rng.normal()) * cfg.occluded_drift_m;
-                occl_err[i] += step;
-                occl_err[i] = occl_err[i] + ((occ - p) - occl_err[i]) * cfg.occluded_snap;
-            } else {
-                // Recovery: the error decays within a few frames once the joint is seen.
-                occl_err[i] = occl_err[i] * 0.5;
-            }
+            let state = occluded_error(f, j, p, cfg, &mut rng, &mut occl_err[i]);
             q += occl_err[i];
             // Mechanism 5: brief jumps.
             if jump[i].0 == 0 && rng.uniform() < cfg.jump_probability {
@@ -417,24 +288,7 @@ pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Opti
             k.set(j, q, state);
         }
         // Mechanism 4: left/right confusion when side-on or the knees cross.
-        let side_on = fwd.z.abs() < 0.5; // more than 60 degrees from facing the sensor
-        let crossed = match (f.get(JointId::KneeLeft), f.get(JointId::KneeRight)) {
-            (Some(l), Some(r)) => (r - l).dot(right) < 0.0,
-            _ => false,
-        };
-        if swap_left == 0 && (side_on || crossed) && rng.uniform() < cfg.swap_probability {
-            swap_left = cfg.swap_frames;
-        }
-        if swap_left > 0 {
-            let orig = k;
-            for j in JointId::ALL {
-                let m = j.mirror();
-                if m != j && orig.state(m).has_position() {
-                    k.set(j, orig.position(m), TrackingState::Inferred);
-                }
-            }
-            swap_left -= 1;
-        }
+        swaps.apply(confusable(f, right, fwd), &mut k, cfg, &mut rng);
         // Mechanism 6: dropped frames.
         if rng.uniform() < cfg.drop_probability {
             out.push(None);
@@ -511,7 +365,6 @@ pub fn simulate_on_clock(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result
     }
     Ok(out)
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -542,36 +395,6 @@ mod tests {
         }
         let mean = sum / n as f64;
         assert!((0.01..0.12).contains(&mean), "mean error {mean} m");
-    }
-
-    /// Crossing the arms in front of the chest hides part of one arm behind the other: some
-    /// arm joint is occluded then, and none when the arms hang at the sides.
-    #[test]
-    fn crossed_arms_occlude_and_hanging_arms_do_not() {
-        let truth = clip();
-        let cfg = SimConfig {
-            swap_probability: 0.0,
-            ..Default::default()
-        };
-        let inferred = |frames: &[Frame]| {
-            frames
-                .iter()
-                .filter(|f| {
-                    use JointId::*;
-                    [
-                        ElbowLeft, WristLeft, HandLeft, ElbowRight, WristRight, HandRight,
-                    ]
-                    .iter()
-                    .any(|j| occluder(f, *j, &cfg).is_some())
-                })
-                .count()
-        };
-        let n = truth.len();
-        assert!(
-            inferred(&truth.frames[n / 2 - 5..n / 2 + 5]) > 0,
-            "crossed: none hidden"
-        );
-        assert_eq!(inferred(&truth.frames[..5]), 0, "arms down: a wrist hidden");
     }
 
     /// Dropped frames are `None` in the stream and interpolated on the clock.
@@ -615,114 +438,5 @@ mod tests {
         };
         let e = simulate(&clip(), &cfg, 1).unwrap_err().to_string();
         assert!(e.contains("drift_rho") && e.contains("1.5"), "{e}");
-    }
-}
-
-/// Where the virtual sensor stands relative to a mocap clip in its own world frame (y up).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Placement {
-    /// Horizontal distance from the subject's mean position (m).
-    pub distance_m: f64,
-    /// Sensor height above the floor (the clip's lowest joint), m.
-    pub height_m: f64,
-}
-
-impl Default for Placement {
-    /// About 3 m away and 1.3 m high, facing the subject (the paper's setting, Sec. 6.1).
-    fn default() -> Self {
-        Placement {
-            distance_m: 3.0,
-            height_m: 1.3,
-        }
-    }
-}
-
-/// Re-expresses a y-up world-frame clip in the camera space of a sensor placed in front of the
-/// subject (facing the way the body faces in the first frame that shows it), looking
-/// horizontally at the subject's mean position.
-pub fn place_camera(world: &Sequence, p: &Placement) -> Result<Sequence> {
-    let mut floor = f64::INFINITY;
-    let (mut centre, mut n) = (Vec3::ZERO, 0.0);
-    for f in &world.frames {
-        for j in JointId::ALL {
-            if let Some(q) = f.get(j) {
-                floor = floor.min(q.y);
-            }
-        }
-        if let Some(q) = f
-            .get(JointId::SpineBase)
-            .or_else(|| f.get(JointId::SpineMid))
-        {
-            centre += q;
-            n += 1.0;
-        }
-    }
-    if n == 0.0 {
-        return Err(Error::Data(
-            "placing the sensor needs SpineBase or SpineMid in some frame".into(),
-        ));
-    }
-    centre = centre * (1.0 / n);
-    let facing = world
-        .frames
-        .iter()
-        .find_map(body_frame)
-        .map(|[_, _, fwd]| fwd)
-        .unwrap_or(Vec3::new(0.0, 0.0, 1.0));
-    let flat = Vec3::new(facing.x, 0.0, facing.z);
-    let flat = if flat.norm() < 1e-6 {
-        Vec3::new(0.0, 0.0, 1.0)
-    } else {
-        flat.normalized()
-    };
-    let sensor = Vec3::new(centre.x, floor + p.height_m, centre.z) + flat * p.distance_m;
-    // Camera axes: z from the sensor toward the subject, y up, x = y x z (the sensor's left).
-    let z = flat * -1.0;
-    let y = Vec3::new(0.0, 1.0, 0.0);
-    let x = y.cross(z);
-    let mut out = world.clone();
-    for f in &mut out.frames {
-        for q in f.positions.iter_mut() {
-            let d = *q - sensor;
-            *q = Vec3::new(d.dot(x), d.dot(y), d.dot(z));
-        }
-        for j in JointId::ALL {
-            if !f.state(j).has_position() {
-                f.clear(j);
-            }
-        }
-    }
-    Ok(out)
-}
-
-#[cfg(test)]
-mod placement_tests {
-    use super::*;
-    use crate::simulator::body::Body;
-    use crate::simulator::motion::perform;
-
-    /// A clip turned away and moved in its world frame lands about 3 m in front of the sensor,
-    /// facing it, with the floor 1.3 m below the sensor.
-    #[test]
-    fn placed_clip_faces_the_sensor_at_three_metres() {
-        let clip = perform("bowing", &Body::from_height(1.8), &mut Rng::new(2)).unwrap();
-        let mut world = clip.clone();
-        // Turn 90 degrees about y and move it.
-        world.map_positions(|p| Vec3::new(p.z + 5.0, p.y + 1.3, -p.x - 2.0));
-        let cam = place_camera(&world, &Placement::default()).unwrap();
-        let f = &cam.frames[0];
-        let base = f.position(JointId::SpineBase);
-        assert!(
-            (base.z - 3.0).abs() < 0.05 && base.x.abs() < 0.05,
-            "{base:?}"
-        );
-        let [_, _, fwd] = body_frame(f).unwrap();
-        assert!(fwd.z < -0.95, "faces the sensor: {fwd:?}");
-        let low = f
-            .positions
-            .iter()
-            .map(|p| p.y)
-            .fold(f64::INFINITY, f64::min);
-        assert!((low + 1.3).abs() < 0.05, "floor at {low}");
     }
 }

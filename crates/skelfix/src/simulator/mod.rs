@@ -5,5 +5,9 @@
 pub mod body;
 pub mod calibrate;
 pub mod demo;
+pub mod domain;
 pub mod kinect;
 pub mod motion;
+pub mod occlusion;
+pub mod placement;
+mod swaps;

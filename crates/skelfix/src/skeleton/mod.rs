@@ -5,6 +5,7 @@
 //! space (x to the sensor's left, y up, z away from the sensor), unless a reader says otherwise.
 
 pub mod align;
+mod body_frame;
 pub mod frame;
 pub mod joints;
 pub mod relative;
@@ -12,6 +13,7 @@ pub mod resample;
 pub mod time_align;
 
 pub use align::{fit_rigid, fit_rigid_trimmed, RigidTransform};
+pub use body_frame::body_frame;
 pub use frame::{Frame, Sequence, SourceInfo, TrackingState};
 pub use joints::{JointId, JointMask, N_JOINTS, N_PAPER_JOINTS, PAPER_JOINTS, POSE_DIM};
 pub use relative::{from_relative, to_relative, PoseVector};

@@ -18,6 +18,7 @@ use super::lbfgs::{self, LbfgsConfig};
 use super::objective::Objective;
 use super::windows::{Normalizer, SeriesPair, WindowSet};
 use crate::dataset::{PairedDataset, PairedRep, Split};
+use crate::metrics::accuracy::{add_joint_errors, mean_error};
 use crate::refine::drnn::{
     CurvePoint, Encoder, JointHold, Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet,
 };
@@ -120,6 +121,26 @@ pub fn augment<'a>(
     out
 }
 
+/// A named training recipe.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Preset {
+    /// Full-batch L-BFGS, the paper's method (about an hour on 2 cores).
+    Paper,
+    /// Minibatch Adam for a few epochs (minutes).
+    Fast,
+}
+
+impl Preset {
+    pub fn id(self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+            Preset::Fast => "fast",
+        }
+    }
+}
+
 /// How to train a model (both networks).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
@@ -144,7 +165,8 @@ impl TrainConfig {
     /// 0.172) and the Kalman fusion it drives kept most of the jerk. The iterations reached are
     /// in the model's training curves. `fast`: the same networks trained with minibatch
     /// Adam for a few epochs (minutes, not the paper's method).
-    pub fn preset(name: &str) -> Result<TrainConfig> {
+    pub fn preset(preset: Preset) -> TrainConfig {
+        let name = preset.id();
         let net = NetworkConfig::default();
         let lbfgs = |iters| {
             OptimizerConfig::Lbfgs(LbfgsConfig {
@@ -160,12 +182,11 @@ impl TrainConfig {
                 ..Default::default()
             })
         };
-        let (p_opt, v_opt, validate_every, patience) = match name {
-            "paper" => (lbfgs(200), lbfgs(100), 5, 6),
-            "fast" => (adam(6, 128), adam(3, 128), 1, 3),
-            other => return Err(Error::config("preset", other, "known presets: paper, fast")),
+        let (p_opt, v_opt, validate_every, patience) = match preset {
+            Preset::Paper => (lbfgs(200), lbfgs(100), 5, 6),
+            Preset::Fast => (adam(6, 128), adam(3, 128), 1, 3),
         };
-        let budget = |s: f64| (name == "paper").then_some(s);
+        let budget = |s: f64| (preset == Preset::Paper).then_some(s);
         let mk = |window, optimizer, seed, max_seconds| NetTrainConfig {
             network: net.clone(),
             root_encoding: RootEncoding::Correction,
@@ -176,7 +197,7 @@ impl TrainConfig {
             patience,
             max_seconds,
         };
-        Ok(TrainConfig {
+        TrainConfig {
             preset: name.to_string(),
             pdrnn: mk(7, p_opt, 1, budget(800.0)),
             vdrnn: mk(20, v_opt.clone(), 2, budget(1500.0)),
@@ -184,7 +205,7 @@ impl TrainConfig {
             augment: AugmentConfig::default(),
             threads: 0,
             chunk: 1024,
-        })
+        }
     }
 }
 
@@ -197,16 +218,6 @@ pub struct TrainProgress<'a> {
     pub valid_loss: Option<f64>,
     pub best_valid_loss: Option<f64>,
     pub seconds: f64,
-}
-
-fn threads(n: usize) -> usize {
-    if n == 0 {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    } else {
-        n
-    }
 }
 
 /// pDRNN series: relative Kinect poses -> relative mocap poses (None where a mocap joint is
@@ -292,7 +303,7 @@ pub fn train_net(
         )));
     }
     let weights = out_norm.sse_weights();
-    let n_threads = threads(n_threads);
+    let n_threads = crate::worker_threads(n_threads);
     let obj = Objective {
         layout: &layout,
         set: &tset,
@@ -420,10 +431,15 @@ pub fn train_net(
 
 /// Which networks `train` fits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Which {
+    /// pDRNN, vDRNN and vDRNN+ in turn.
     All,
     Pdrnn,
+    /// The vDRNN only, on the pDRNN already in the model.
     Vdrnn,
+    /// The vDRNN+ only, on the pDRNN and vDRNN already in the model.
+    #[cfg_attr(feature = "clap", value(name = "vdrnnplus"))]
     VdrnnPlus,
 }
 
@@ -560,18 +576,10 @@ pub fn refined_ape<'a>(
     refiner: &mut dyn Refiner,
     reps: impl Iterator<Item = &'a PairedRep>,
 ) -> Result<f64> {
-    let mut sum = 0.0;
-    let mut n = 0usize;
+    let mut acc = (0.0, 0);
     for r in reps {
         let out = crate::refine::run(refiner, &r.kinect)?;
-        for (a, b) in out.frames.iter().zip(&r.mocap.frames) {
-            for j in PAPER_JOINTS {
-                if let (Some(p), Some(q)) = (a.get(j), b.get(j)) {
-                    sum += (p - q).norm();
-                    n += 1;
-                }
-            }
-        }
+        add_joint_errors(&mut acc, &out, &r.mocap);
     }
-    Ok(if n == 0 { f64::NAN } else { sum / n as f64 })
+    Ok(mean_error(acc))
 }

@@ -4,5 +4,6 @@
 pub mod adam;
 pub mod drnn;
 pub mod lbfgs;
+pub mod model_dir;
 pub mod objective;
 pub mod windows;

@@ -9,7 +9,10 @@
 //! - output `p = f + P b`, pulled back to within M of the raw x: if `e = |p - x| > M` then
 //!   `p = (M/e) p + (1 - M/e) x`.
 
+use super::knobs::{Family, FilterParams, Knob, Scale};
+use super::PerJoint;
 use super::{check, JointFilter};
+use crate::refine::Refiner;
 use crate::{Result, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -150,6 +153,56 @@ impl JointFilter for Holt {
         p
     }
 }
+
+impl FilterParams for HoltParams {
+    const FILTER: &'static str = "holt";
+    const KNOBS: &'static [Knob] = &[
+        Knob {
+            name: "smoothing",
+            scale: Scale::Lin(0.0, 0.95),
+        },
+        Knob {
+            name: "correction",
+            scale: Scale::Lin(0.0, 1.0),
+        },
+        Knob {
+            name: "prediction",
+            scale: Scale::Lin(0.0, 3.0),
+        },
+        Knob {
+            name: "jitter_radius",
+            scale: Scale::log(1e-4, 1.0),
+        },
+        Knob {
+            name: "max_deviation_radius",
+            scale: Scale::log(1e-3, 2.0),
+        },
+    ];
+    fn values(&self) -> Vec<f64> {
+        vec![
+            self.smoothing,
+            self.correction,
+            self.prediction,
+            self.jitter_radius,
+            self.max_deviation_radius,
+        ]
+    }
+    fn from_values(v: &[f64]) -> Self {
+        HoltParams {
+            smoothing: v[0],
+            correction: v[1],
+            prediction: v[2],
+            jitter_radius: v[3],
+            max_deviation_radius: v[4],
+        }
+    }
+    fn refiner(&self, id: &str) -> Result<Box<dyn Refiner>> {
+        Ok(Box::new(PerJoint::new(id, Holt::new(self)?)))
+    }
+}
+
+/// The Holt family (`holt-*`).
+pub static FAMILY: Family = Family::of::<HoltParams>();
 
 #[cfg(test)]
 mod tests {

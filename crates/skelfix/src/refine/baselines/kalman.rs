@@ -9,7 +9,10 @@
 //! Start: p = the first measurement, v = a = 0, `P0 = diag(r, 1 (m/s)^2, 100 (m/s^2)^2)`: the
 //! position is as sure as one measurement, the motion unknown within human speeds.
 
+use super::knobs::{Family, FilterParams, Knob, Scale};
+use super::PerJoint;
 use super::{check, JointFilter};
+use crate::refine::Refiner;
 use crate::{Result, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -190,6 +193,73 @@ impl<const N: usize> JointFilter for PolyKalman<N> {
         Vec3::from_array(out)
     }
 }
+
+impl FilterParams for KalmanCvParams {
+    const FILTER: &'static str = "kalman_cv";
+    const KNOBS: &'static [Knob] = &[
+        Knob {
+            name: "q",
+            scale: Scale::log(1e-5, 1e5),
+        },
+        Knob {
+            name: "r",
+            scale: Scale::log(1e-7, 1e-1),
+        },
+        Knob {
+            name: "inferred_r_scale",
+            scale: Scale::log(1.0, 1e4),
+        },
+    ];
+    fn values(&self) -> Vec<f64> {
+        vec![self.q, self.r, self.inferred_r_scale]
+    }
+    fn from_values(v: &[f64]) -> Self {
+        KalmanCvParams {
+            q: v[0],
+            r: v[1],
+            inferred_r_scale: v[2],
+        }
+    }
+    fn refiner(&self, id: &str) -> Result<Box<dyn Refiner>> {
+        Ok(Box::new(PerJoint::new(id, PolyKalman::cv(self)?)))
+    }
+}
+
+impl FilterParams for KalmanCaParams {
+    const FILTER: &'static str = "kalman_ca";
+    const KNOBS: &'static [Knob] = &[
+        Knob {
+            name: "q",
+            scale: Scale::log(1e-4, 1e7),
+        },
+        Knob {
+            name: "r",
+            scale: Scale::log(1e-7, 1e-1),
+        },
+        Knob {
+            name: "inferred_r_scale",
+            scale: Scale::log(1.0, 1e4),
+        },
+    ];
+    fn values(&self) -> Vec<f64> {
+        vec![self.q, self.r, self.inferred_r_scale]
+    }
+    fn from_values(v: &[f64]) -> Self {
+        KalmanCaParams {
+            q: v[0],
+            r: v[1],
+            inferred_r_scale: v[2],
+        }
+    }
+    fn refiner(&self, id: &str) -> Result<Box<dyn Refiner>> {
+        Ok(Box::new(PerJoint::new(id, PolyKalman::ca(self)?)))
+    }
+}
+
+/// The constant-velocity Kalman family (`kalman-cv*`).
+pub static CV_FAMILY: Family = Family::of::<KalmanCvParams>();
+/// The constant-acceleration Kalman family (`kalman-ca*`).
+pub static CA_FAMILY: Family = Family::of::<KalmanCaParams>();
 
 #[cfg(test)]
 mod tests {

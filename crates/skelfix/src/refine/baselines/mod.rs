@@ -10,6 +10,7 @@
 
 pub mod holt;
 pub mod kalman;
+pub mod knobs;
 pub mod one_euro;
 pub mod savgol;
 pub mod tune;
@@ -17,36 +18,13 @@ pub mod tune;
 use crate::refine::Refiner;
 use crate::skeleton::{Frame, TrackingState, N_JOINTS};
 use crate::{Error, Result, Vec3};
-use serde::{Deserialize, Serialize};
 
 pub use holt::HoltParams;
 pub use kalman::{KalmanCaParams, KalmanCvParams};
+pub use knobs::{BaselineConfig, Family, FilterParams, Knob, Scale};
 pub use one_euro::OneEuroParams;
 pub use savgol::{MovingAverageParams, SavGolParams};
 pub use tune::{tune, Objective, Tuning};
-
-/// The baselines with fixed (documented) parameters, by CLI id.
-pub const BASELINES: [&str; 8] = [
-    "holt-gesture",
-    "holt-menu",
-    "holt-smooth",
-    "one-euro",
-    "kalman-cv",
-    "kalman-ca",
-    "savgol",
-    "moving-average",
-];
-
-/// The tuned forms: `<family>-tuned` starts from the family's default and searches its
-/// parameters on the validation split.
-pub const TUNED: [&str; 6] = [
-    "holt-tuned",
-    "one-euro-tuned",
-    "kalman-cv-tuned",
-    "kalman-ca-tuned",
-    "savgol-tuned",
-    "moving-average-tuned",
-];
 
 /// Frame period assumed when the input carries no usable time step (seconds, Kinect's 30 Hz).
 pub const DEFAULT_FRAME_TIME: f64 = 1.0 / 30.0;
@@ -58,65 +36,6 @@ pub trait JointFilter: Clone + Send {
     /// Filters a position (m); `inferred` marks a joint the tracker only guessed; `dt` is the
     /// time since the previous frame (s).
     fn step(&mut self, x: Vec3, inferred: bool, dt: f64) -> Vec3;
-}
-
-/// A baseline's parameters: plain data, checked by [`BaselineConfig::build`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "filter", rename_all = "snake_case")]
-pub enum BaselineConfig {
-    Holt(HoltParams),
-    OneEuro(OneEuroParams),
-    KalmanCv(KalmanCvParams),
-    KalmanCa(KalmanCaParams),
-    SavitzkyGolay(SavGolParams),
-    MovingAverage(MovingAverageParams),
-}
-
-impl BaselineConfig {
-    /// The fixed-parameter baseline `id` (one of [`BASELINES`]), or the default a tuned
-    /// family (`holt-tuned`, ...) starts its search from.
-    pub fn preset(id: &str) -> Result<BaselineConfig> {
-        Ok(match id {
-            "holt-gesture" | "holt-tuned" => BaselineConfig::Holt(HoltParams::GESTURE),
-            "holt-menu" => BaselineConfig::Holt(HoltParams::MENU),
-            "holt-smooth" => BaselineConfig::Holt(HoltParams::SMOOTH),
-            "one-euro" | "one-euro-tuned" => BaselineConfig::OneEuro(OneEuroParams::default()),
-            "kalman-cv" | "kalman-cv-tuned" => BaselineConfig::KalmanCv(Default::default()),
-            "kalman-ca" | "kalman-ca-tuned" => BaselineConfig::KalmanCa(Default::default()),
-            "savgol" | "savgol-tuned" => BaselineConfig::SavitzkyGolay(Default::default()),
-            "moving-average" | "moving-average-tuned" => {
-                BaselineConfig::MovingAverage(Default::default())
-            }
-            other => {
-                return Err(Error::config(
-                    "baseline",
-                    other,
-                    format!("known: {}, {}", BASELINES.join(", "), TUNED.join(", ")),
-                ))
-            }
-        })
-    }
-
-    /// Checks the parameters and builds the refiner, named `id`.
-    pub fn build(&self, id: &str) -> Result<Box<dyn Refiner>> {
-        Ok(match self {
-            BaselineConfig::Holt(p) => Box::new(PerJoint::new(id, holt::Holt::new(p)?)),
-            BaselineConfig::OneEuro(p) => Box::new(PerJoint::new(id, one_euro::OneEuro::new(p)?)),
-            BaselineConfig::KalmanCv(p) => Box::new(PerJoint::new(id, kalman::PolyKalman::cv(p)?)),
-            BaselineConfig::KalmanCa(p) => Box::new(PerJoint::new(id, kalman::PolyKalman::ca(p)?)),
-            BaselineConfig::SavitzkyGolay(p) => {
-                Box::new(PerJoint::new(id, savgol::Polynomial::savitzky_golay(p)?))
-            }
-            BaselineConfig::MovingAverage(p) => {
-                Box::new(PerJoint::new(id, savgol::Polynomial::moving_average(p)?))
-            }
-        })
-    }
-}
-
-/// Whether `id` names a baseline (fixed or tuned).
-pub fn is_baseline(id: &str) -> bool {
-    BASELINES.contains(&id) || TUNED.contains(&id)
 }
 
 /// A [`JointFilter`] run on every joint of a frame.
@@ -216,10 +135,14 @@ pub(crate) mod tests {
             .collect()
     }
 
+    /// Every fixed-parameter baseline of the registry.
     fn all_configs() -> Vec<(String, BaselineConfig)> {
-        BASELINES
+        crate::refine::methods::METHODS
             .iter()
-            .map(|id| (id.to_string(), BaselineConfig::preset(id).unwrap()))
+            .filter_map(|m| match m.build {
+                crate::refine::methods::Build::Baseline(c) => Some((m.id.to_string(), c())),
+                _ => None,
+            })
             .collect()
     }
 
@@ -313,15 +236,14 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn unknown_ids_and_bad_parameters_are_named() {
-        let e = BaselineConfig::preset("holt-fancy")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("holt-fancy"), "{e}");
-        let bad = BaselineConfig::Holt(HoltParams {
-            smoothing: 1.5,
-            ..HoltParams::GESTURE
-        });
+    fn bad_parameters_are_named() {
+        let bad = BaselineConfig::new(
+            &holt::FAMILY,
+            &HoltParams {
+                smoothing: 1.5,
+                ..HoltParams::GESTURE
+            },
+        );
         let e = bad.build("x").err().unwrap().to_string();
         assert!(e.contains("smoothing") && e.contains("1.5"), "{e}");
     }

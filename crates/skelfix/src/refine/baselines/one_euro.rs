@@ -6,7 +6,10 @@
 //! (1 - alpha(dcutoff)) dxhat_prev`; `fc = mincutoff + beta |dxhat|`;
 //! `xhat = alpha(fc) x + (1 - alpha(fc)) xhat_prev`.
 
+use super::knobs::{Family, FilterParams, Knob, Scale};
+use super::PerJoint;
 use super::{check, JointFilter};
+use crate::refine::Refiner;
 use crate::{Result, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -87,6 +90,44 @@ impl JointFilter for OneEuro {
         self.xhat
     }
 }
+
+impl FilterParams for OneEuroParams {
+    const FILTER: &'static str = "one_euro";
+    const KNOBS: &'static [Knob] = &[
+        Knob {
+            name: "min_cutoff",
+            scale: Scale::log(0.01, 30.0),
+        },
+        Knob {
+            name: "beta",
+            scale: Scale::Log {
+                lo: 1e-3,
+                hi: 100.0,
+                zero: true,
+            },
+        },
+        Knob {
+            name: "d_cutoff",
+            scale: Scale::log(0.05, 30.0),
+        },
+    ];
+    fn values(&self) -> Vec<f64> {
+        vec![self.min_cutoff, self.beta, self.d_cutoff]
+    }
+    fn from_values(v: &[f64]) -> Self {
+        OneEuroParams {
+            min_cutoff: v[0],
+            beta: v[1],
+            d_cutoff: v[2],
+        }
+    }
+    fn refiner(&self, id: &str) -> Result<Box<dyn Refiner>> {
+        Ok(Box::new(PerJoint::new(id, OneEuro::new(self)?)))
+    }
+}
+
+/// The One Euro family (`one-euro*`).
+pub static FAMILY: Family = Family::of::<OneEuroParams>();
 
 #[cfg(test)]
 mod tests {

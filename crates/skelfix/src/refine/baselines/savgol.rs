@@ -7,7 +7,10 @@
 //! Start-up: with fewer samples than the window, the same fit over the samples there are, its
 //! order capped at m - 1. The weights of every start-up length are computed once.
 
+use super::knobs::{Family, FilterParams, Knob, Scale};
+use super::PerJoint;
 use super::{check, JointFilter};
+use crate::refine::Refiner;
 use crate::{Result, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -147,6 +150,62 @@ impl JointFilter for Polynomial {
         y
     }
 }
+
+impl FilterParams for SavGolParams {
+    const FILTER: &'static str = "savitzky_golay";
+    const KNOBS: &'static [Knob] = &[
+        Knob {
+            name: "window",
+            scale: Scale::Int(2, 60),
+        },
+        Knob {
+            name: "order",
+            scale: Scale::Int(0, 4),
+        },
+    ];
+    fn values(&self) -> Vec<f64> {
+        vec![self.window as f64, self.order as f64]
+    }
+    fn from_values(v: &[f64]) -> Self {
+        SavGolParams {
+            window: v[0] as usize,
+            order: v[1] as usize,
+        }
+    }
+    fn refiner(&self, id: &str) -> Result<Box<dyn Refiner>> {
+        Ok(Box::new(PerJoint::new(
+            id,
+            Polynomial::savitzky_golay(self)?,
+        )))
+    }
+}
+
+impl FilterParams for MovingAverageParams {
+    const FILTER: &'static str = "moving_average";
+    const KNOBS: &'static [Knob] = &[Knob {
+        name: "window",
+        scale: Scale::Int(1, 60),
+    }];
+    fn values(&self) -> Vec<f64> {
+        vec![self.window as f64]
+    }
+    fn from_values(v: &[f64]) -> Self {
+        MovingAverageParams {
+            window: v[0] as usize,
+        }
+    }
+    fn refiner(&self, id: &str) -> Result<Box<dyn Refiner>> {
+        Ok(Box::new(PerJoint::new(
+            id,
+            Polynomial::moving_average(self)?,
+        )))
+    }
+}
+
+/// The causal Savitzky-Golay family (`savgol*`).
+pub static SAVGOL_FAMILY: Family = Family::of::<SavGolParams>();
+/// The moving-average family (`moving-average*`).
+pub static MOVING_AVERAGE_FAMILY: Family = Family::of::<MovingAverageParams>();
 
 #[cfg(test)]
 mod tests {

@@ -9,8 +9,7 @@
 //! improvements, so the tuned form is never worse than the default on J; it stops after a
 //! fixed number of rounds or when the steps become negligible.
 
-use super::{BaselineConfig, HoltParams, KalmanCaParams, KalmanCvParams, OneEuroParams};
-use super::{MovingAverageParams, SavGolParams};
+use super::knobs::{BaselineConfig, Scale};
 use crate::dataset::PairedRep;
 use crate::metrics::accuracy::{Accumulator, Metrics};
 use crate::refine::run;
@@ -49,94 +48,6 @@ pub struct Tuning {
     pub objective_start: f64,
     pub objective_tuned: f64,
     pub evaluations: usize,
-}
-
-#[derive(Clone, Copy, Debug)]
-enum Scale {
-    /// Linear in [lo, hi].
-    Lin(f64, f64),
-    /// Multiplicative in [lo, hi] (lo > 0); with `zero`, 0 is allowed below lo.
-    Log { lo: f64, hi: f64, zero: bool },
-    /// Integers in [lo, hi].
-    Int(usize, usize),
-}
-
-fn params(c: &BaselineConfig) -> Vec<(f64, Scale)> {
-    use Scale::*;
-    let log = |lo, hi| Log {
-        lo,
-        hi,
-        zero: false,
-    };
-    match c {
-        BaselineConfig::Holt(p) => vec![
-            (p.smoothing, Lin(0.0, 0.95)),
-            (p.correction, Lin(0.0, 1.0)),
-            (p.prediction, Lin(0.0, 3.0)),
-            (p.jitter_radius, log(1e-4, 1.0)),
-            (p.max_deviation_radius, log(1e-3, 2.0)),
-        ],
-        BaselineConfig::OneEuro(p) => vec![
-            (p.min_cutoff, log(0.01, 30.0)),
-            (
-                p.beta,
-                Log {
-                    lo: 1e-3,
-                    hi: 100.0,
-                    zero: true,
-                },
-            ),
-            (p.d_cutoff, log(0.05, 30.0)),
-        ],
-        BaselineConfig::KalmanCv(p) => vec![
-            (p.q, log(1e-5, 1e5)),
-            (p.r, log(1e-7, 1e-1)),
-            (p.inferred_r_scale, log(1.0, 1e4)),
-        ],
-        BaselineConfig::KalmanCa(p) => vec![
-            (p.q, log(1e-4, 1e7)),
-            (p.r, log(1e-7, 1e-1)),
-            (p.inferred_r_scale, log(1.0, 1e4)),
-        ],
-        BaselineConfig::SavitzkyGolay(p) => {
-            vec![(p.window as f64, Int(2, 60)), (p.order as f64, Int(0, 4))]
-        }
-        BaselineConfig::MovingAverage(p) => vec![(p.window as f64, Int(1, 60))],
-    }
-}
-
-fn with_params(c: &BaselineConfig, v: &[f64]) -> BaselineConfig {
-    match c {
-        BaselineConfig::Holt(_) => BaselineConfig::Holt(HoltParams {
-            smoothing: v[0],
-            correction: v[1],
-            prediction: v[2],
-            jitter_radius: v[3],
-            max_deviation_radius: v[4],
-        }),
-        BaselineConfig::OneEuro(_) => BaselineConfig::OneEuro(OneEuroParams {
-            min_cutoff: v[0],
-            beta: v[1],
-            d_cutoff: v[2],
-        }),
-        BaselineConfig::KalmanCv(_) => BaselineConfig::KalmanCv(KalmanCvParams {
-            q: v[0],
-            r: v[1],
-            inferred_r_scale: v[2],
-        }),
-        BaselineConfig::KalmanCa(_) => BaselineConfig::KalmanCa(KalmanCaParams {
-            q: v[0],
-            r: v[1],
-            inferred_r_scale: v[2],
-        }),
-        BaselineConfig::SavitzkyGolay(_) => BaselineConfig::SavitzkyGolay(SavGolParams {
-            window: v[0] as usize,
-            order: v[1] as usize,
-        }),
-        BaselineConfig::MovingAverage(_) => BaselineConfig::MovingAverage(MovingAverageParams {
-            window: v[0] as usize,
-        }),
-    }
 }
 
 /// One move of a parameter by `step` (a factor for Log, an amount for Lin and Int) in
@@ -203,8 +114,13 @@ pub fn tune(
     objective: &Objective,
     max_evaluations: usize,
 ) -> Result<Tuning> {
-    let spec = params(start);
-    let mut best_v: Vec<f64> = spec.iter().map(|p| p.0).collect();
+    let spec: Vec<(f64, Scale)> = start
+        .values()
+        .iter()
+        .zip(start.family().knobs)
+        .map(|(v, k)| (*v, k.scale))
+        .collect();
+    let mut best_v: Vec<f64> = start.values().to_vec();
     let j0 = objective.value(&evaluate(start, reps)?);
     let mut best = j0;
     let mut evals = 1;
@@ -225,7 +141,7 @@ pub fn tune(
                         break 'search;
                     }
                     evals += 1;
-                    let cfg = with_params(start, &v);
+                    let cfg = start.with_values(v.clone());
                     // Parameter combinations the filter rejects (order >= window) are skipped.
                     let Ok(m) = evaluate(&cfg, reps) else { break };
                     let j = objective.value(&m);
@@ -247,7 +163,7 @@ pub fn tune(
     }
     Ok(Tuning {
         start: start.clone(),
-        config: with_params(start, &best_v),
+        config: start.with_values(best_v),
         objective: *objective,
         objective_start: j0,
         objective_tuned: best,

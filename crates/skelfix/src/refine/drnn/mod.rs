@@ -3,10 +3,13 @@
 
 pub mod encoding;
 pub mod linalg;
+mod lstm;
 pub mod model;
 pub mod network;
 pub mod refiners;
+mod rnn;
 pub mod runner;
+pub mod shipped;
 
 pub use encoding::{Encoder, RootEncoding};
 pub use model::{CurvePoint, Model, TrainedNet};

@@ -6,6 +6,11 @@
 //! u64 little-endian header length, a JSON header naming each tensor's dtype, shape and byte
 //! range, then the raw little-endian data; one F32 tensor per network holding its flat
 //! parameter vector in [`super::Layout`] order).
+//!
+//! Loading trusts nothing in either file: shapes are bounded ([`MAX_WINDOW`], [`MAX_WIDTH`],
+//! [`MAX_LAYERS`]) before anything is sized by them, every network reads and writes Kinect pose
+//! vectors ([`crate::skeleton::POSE_DIM`] values), normalisations must match the shape and be
+//! finite (std > 0), weights must be finite, and tensor byte ranges must lie in the file.
 
 use super::encoding::RootEncoding;
 use super::network::{Layout, NetworkConfig};
@@ -20,6 +25,13 @@ use std::path::Path;
 pub const MODEL_FORMAT_VERSION: u32 = 1;
 pub const MODEL_FILE: &str = "model.json";
 pub const WEIGHTS_FILE: &str = "weights.safetensors";
+/// Largest `window` a model file may ask for (the paper's networks use 7 and 20); the runner
+/// keeps `window` projections of the first recurrent layer.
+pub const MAX_WINDOW: usize = 1000;
+/// Largest layer width a model file may ask for.
+pub const MAX_WIDTH: usize = 1 << 14;
+/// Largest number of hidden layers a model file may ask for.
+pub const MAX_LAYERS: usize = 32;
 
 /// One point of a training curve.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -159,14 +171,24 @@ pub fn write_safetensors(path: &Path, tensors: &[(&str, &[f32])]) -> Result<Vec<
 /// Reads named F32 tensors, checking each against its expected FNV-1a 64 (hex) and length.
 pub fn read_safetensors(path: &Path, want: &[(&str, &str, usize)]) -> Result<Vec<Vec<f32>>> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_safetensors(path, &bytes, want)
+}
+
+/// In-memory twin of [`read_safetensors`]: the file's bytes, its path only for messages.
+pub fn parse_safetensors(
+    path: &Path,
+    bytes: &[u8],
+    want: &[(&str, &str, usize)],
+) -> Result<Vec<Vec<f32>>> {
     if bytes.len() < 8 {
         return Err(Error::format(path, "truncated: no safetensors header"));
     }
     let mut len = [0u8; 8];
     len.copy_from_slice(&bytes[..8]);
-    let hlen = u64::from_le_bytes(len) as usize;
-    let hend = 8usize
-        .checked_add(hlen)
+    let hlen = u64::from_le_bytes(len);
+    let hend = usize::try_from(hlen)
+        .ok()
+        .and_then(|h| h.checked_add(8))
         .filter(|e| *e <= bytes.len())
         .ok_or_else(|| {
             Error::format(
@@ -213,19 +235,71 @@ pub fn read_safetensors(path: &Path, want: &[(&str, &str, usize)]) -> Result<Vec
                 format!("tensor {name:?}: checksum mismatch, the file is corrupt"),
             ));
         }
-        if raw.len() != 4 * n {
+        if Some(raw.len()) != n.checked_mul(4) {
             return Err(Error::format(
                 path,
                 format!("tensor {name:?}: {} bytes for {n} values", raw.len()),
             ));
         }
-        out.push(
-            raw.chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect(),
-        );
+        let values: Vec<f32> = raw
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        // A NaN or infinite weight would make every output non-finite.
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Error::format(
+                path,
+                format!("tensor {name:?}: value {k} is {}, not finite", values[k]),
+            ));
+        }
+        out.push(values);
     }
     Ok(out)
+}
+
+/// Checks one `model.json` network entry against the limits in the module docs; the message
+/// names the field and value.
+fn check_entry(e: &NetEntry) -> std::result::Result<(), String> {
+    use crate::skeleton::POSE_DIM;
+    if !(1..=MAX_WINDOW).contains(&e.window) {
+        return Err(format!("window {} is outside 1..={MAX_WINDOW}", e.window));
+    }
+    let c = &e.config;
+    // Every refiner feeds the network a pose vector and reads one back.
+    if c.input_dim != POSE_DIM || c.output_dim != POSE_DIM {
+        return Err(format!(
+            "input_dim/output_dim {}/{}: the refiners read and write {POSE_DIM} values",
+            c.input_dim, c.output_dim
+        ));
+    }
+    if c.hidden.len() > MAX_LAYERS {
+        return Err(format!(
+            "{} hidden layers, at most {MAX_LAYERS}",
+            c.hidden.len()
+        ));
+    }
+    if let Some(w) = c.hidden.iter().find(|w| **w > MAX_WIDTH) {
+        return Err(format!("hidden width {w}, at most {MAX_WIDTH}"));
+    }
+    for (what, n, dim) in [
+        ("input_norm", &e.input_norm, c.input_dim),
+        ("output_norm", &e.output_norm, c.output_dim),
+    ] {
+        if n.mean.len() != dim || n.std.len() != dim {
+            return Err(format!(
+                "{what} has {}/{} mean/std values, the shape needs {dim}",
+                n.mean.len(),
+                n.std.len()
+            ));
+        }
+        if let Some(v) = n.mean.iter().find(|v| !v.is_finite()) {
+            return Err(format!("{what}: mean {v} is not finite"));
+        }
+        if let Some(v) = n.std.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+            return Err(format!("{what}: std {v} is not finite and > 0"));
+        }
+    }
+    Ok(())
 }
 
 impl Model {
@@ -274,24 +348,54 @@ impl Model {
     pub fn load(dir: &Path) -> Result<Model> {
         let mp = dir.join(MODEL_FILE);
         let text = crate::io::read_text(&mp)?;
+        let wp = dir.join(WEIGHTS_FILE);
+        // model.json is checked before the weights are read: its shapes bound what is read.
+        let mf = Self::parse_model_file(&mp, &text)?;
+        let weights = std::fs::read(&wp).map_err(|e| Error::io(&wp, e))?;
+        Self::from_parts(&mp, mf, &wp, &weights)
+    }
+
+    /// In-memory twin of [`Model::load`]: `model.json`'s text and the weights file's bytes, their
+    /// paths only for messages.
+    pub fn parse(
+        model_path: &Path,
+        model_json: &str,
+        weights_path: &Path,
+        weights: &[u8],
+    ) -> Result<Model> {
+        let mf = Self::parse_model_file(model_path, model_json)?;
+        Self::from_parts(model_path, mf, weights_path, weights)
+    }
+
+    fn parse_model_file(mp: &Path, text: &str) -> Result<ModelFile> {
         let v: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| Error::parse(&mp, e.line(), e.to_string()))?;
+            serde_json::from_str(text).map_err(|e| Error::parse(mp, e.line(), e.to_string()))?;
         let version = v.get("format_version").and_then(|x| x.as_u64());
         if version != Some(MODEL_FORMAT_VERSION as u64) {
             return Err(Error::format(
-                &mp,
+                mp,
                 format!("model format version {version:?}, this build reads {MODEL_FORMAT_VERSION}: retrain with `skelfix train`"),
             ));
         }
         let mf: ModelFile =
-            serde_json::from_value(v).map_err(|e| Error::format(&mp, e.to_string()))?;
-        let wp = dir.join(WEIGHTS_FILE);
+            serde_json::from_value(v).map_err(|e| Error::format(mp, e.to_string()))?;
+        for (name, e) in &mf.networks {
+            check_entry(e).map_err(|m| Error::format(mp, format!("network {name:?}: {m}")))?;
+        }
+        if let Some(k) = &mf.kalman {
+            k.validate()
+                .map_err(|e| Error::format(mp, format!("kalman: {e}")))?;
+        }
+        Ok(mf)
+    }
+
+    fn from_parts(mp: &Path, mf: ModelFile, wp: &Path, weights: &[u8]) -> Result<Model> {
         let want: Vec<(&str, &str, usize)> = mf
             .networks
             .iter()
             .map(|(n, e)| (n.as_str(), e.weights_fnv1a64.as_str(), e.n_params))
             .collect();
-        let tensors = read_safetensors(&wp, &want)?;
+        let tensors = parse_safetensors(wp, weights, &want)?;
         let mut networks = BTreeMap::new();
         for ((name, e), params) in mf.networks.into_iter().zip(tensors) {
             let net = TrainedNet {
@@ -306,7 +410,7 @@ impl Model {
                 settings: e.settings,
             };
             net.layout()
-                .map_err(|err| Error::format(&mp, format!("network {name:?}: {err}")))?;
+                .map_err(|err| Error::format(mp, format!("network {name:?}: {err}")))?;
             networks.insert(name, net);
         }
         Ok(Model {

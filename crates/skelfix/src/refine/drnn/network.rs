@@ -11,8 +11,15 @@
 //! matrix sits. Matrices are row-major with the input dimension first (`U` is in x out), so a
 //! batch `A (B x in)` maps as `A U`. Batches are time-major: step t of every window is one
 //! contiguous `B x dim` block.
+//!
+//! The hidden layers of each architecture family are one `HiddenLayers` implementation:
+//! `drnn` and `stacked` in `rnn.rs` (ReLU recurrence), `lstm` in `lstm.rs`. This file holds
+//! what they share: the configuration and parameter layout, the scratch buffers, the linear
+//! output layer and the loss.
 
 use super::linalg::{add_bias_rows, col_sums_acc, gemm};
+use super::lstm::LstmLayer;
+use super::rnn::ReluLayers;
 use crate::rng::Rng;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -98,16 +105,12 @@ impl NetworkConfig {
         let mut off = 0;
         let mut layers = Vec::new();
         let mut input = self.input_dim;
-        let widths: Vec<usize> = match self.architecture {
-            Architecture::Lstm => vec![self.hidden[0]],
-            _ => self.hidden.clone(),
+        // The LSTM uses the first width only, with four gates' worth of parameters per unit.
+        let (widths, gates): (Vec<usize>, usize) = match self.architecture {
+            Architecture::Lstm => (vec![self.hidden[0]], 4),
+            Architecture::Drnn | Architecture::Stacked => (self.hidden.clone(), 1),
         };
         for (l, &h) in widths.iter().enumerate() {
-            let gates = if self.architecture == Architecture::Lstm {
-                4
-            } else {
-                1
-            };
             let recurrent = match self.architecture {
                 Architecture::Drnn => l == self.recurrent_layer,
                 Architecture::Stacked | Architecture::Lstm => true,
@@ -144,12 +147,40 @@ impl NetworkConfig {
     }
 }
 
+/// The hidden layers of one architecture family: everything between the input and the linear
+/// output layer `y = V a^L + c`, which [`Layout`] handles for every family.
+pub(super) trait HiddenLayers {
+    /// Initialises the hidden layers' parameters in `p`, drawing from `rng` layer by layer.
+    fn init(&self, layout: &Layout, p: &mut [f32], rng: &mut Rng);
+    /// Forward over `b` windows of `t` steps (`x` time-major): fills `s.acts` (sized by the
+    /// caller), and whatever else the backward pass needs.
+    fn forward(&self, layout: &Layout, p: &[f32], x: &[f32], b: usize, t: usize, s: &mut Scratch);
+    /// Backward from `s.dy` (the output layer's error, set by the caller) after
+    /// [`HiddenLayers::forward`]: adds the hidden layers' gradients to `grad`.
+    #[allow(clippy::too_many_arguments)]
+    fn backward(
+        &self,
+        layout: &Layout,
+        p: &[f32],
+        x: &[f32],
+        b: usize,
+        t: usize,
+        grad: &mut [f32],
+        s: &mut Scratch,
+    );
+}
+
 impl Layout {
-    fn last_width(&self) -> usize {
+    pub(super) fn last_width(&self) -> usize {
         self.layers.last().map_or(0, |l| l.width)
     }
-    fn is_lstm(&self) -> bool {
-        self.config.architecture == Architecture::Lstm
+
+    /// The one place the architecture picks its hidden layers.
+    fn hidden_layers(&self) -> &'static dyn HiddenLayers {
+        match self.config.architecture {
+            Architecture::Drnn | Architecture::Stacked => &ReluLayers,
+            Architecture::Lstm => &LstmLayer,
+        }
     }
 
     /// Seeded random initialisation: He-normal input weights for ReLU layers, recurrent weights
@@ -158,29 +189,7 @@ impl Layout {
     pub fn init(&self, seed: u64) -> Vec<f32> {
         let mut rng = Rng::new(seed);
         let mut p = vec![0.0f32; self.n_params];
-        for l in &self.layers {
-            if self.is_lstm() {
-                let r = 1.0 / (l.width as f64).sqrt();
-                let end = l.b;
-                for x in &mut p[l.u..end] {
-                    *x = rng.range(-r, r) as f32;
-                }
-                for x in &mut p[l.b + l.width..l.b + 2 * l.width] {
-                    *x = 1.0; // forget gate (gate order i, f, g, o)
-                }
-            } else {
-                let s = (2.0 / l.input as f64).sqrt();
-                for x in &mut p[l.u..l.u + l.input * l.width] {
-                    *x = (rng.normal() * s) as f32;
-                }
-                if let Some(w) = l.w {
-                    let s = (0.25 / l.width as f64).sqrt();
-                    for x in &mut p[w..w + l.width * l.width] {
-                        *x = (rng.normal() * s) as f32;
-                    }
-                }
-            }
-        }
+        self.hidden_layers().init(self, &mut p, &mut rng);
         let h = self.last_width();
         let s = (1.0 / h as f64).sqrt();
         for x in &mut p[self.v..self.v + h * self.config.output_dim] {
@@ -193,25 +202,21 @@ impl Layout {
 /// Buffers for one batch (reused between calls; grown as needed).
 #[derive(Default)]
 pub struct Scratch {
-    acts: Vec<Vec<f32>>,
+    pub(super) acts: Vec<Vec<f32>>,
     /// LSTM: gates (i, f, g, o after their nonlinearity) and cell states per step.
-    gates: Vec<f32>,
-    cells: Vec<f32>,
-    y: Vec<f32>,
-    dy: Vec<f32>,
-    da: Vec<Vec<f32>>,
-    dz: Vec<f32>,
-    carry: Vec<Vec<f32>>,
-    dc_carry: Vec<f32>,
+    pub(super) gates: Vec<f32>,
+    pub(super) cells: Vec<f32>,
+    pub(super) y: Vec<f32>,
+    pub(super) dy: Vec<f32>,
+    pub(super) da: Vec<Vec<f32>>,
+    pub(super) dz: Vec<f32>,
+    pub(super) carry: Vec<Vec<f32>>,
+    pub(super) dc_carry: Vec<f32>,
 }
 
-fn resize(v: &mut Vec<f32>, n: usize) {
+pub(super) fn resize(v: &mut Vec<f32>, n: usize) {
     v.clear();
     v.resize(n, 0.0);
-}
-
-fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
 }
 
 impl Layout {
@@ -224,44 +229,7 @@ impl Layout {
             resize(&mut s.acts[l], t * b * slots.width);
         }
         resize(&mut s.y, t * b * out);
-        if self.is_lstm() {
-            self.forward_lstm(p, x, b, t, s);
-        } else {
-            for step in 0..t {
-                for (l, ly) in self.layers.iter().enumerate() {
-                    let h = ly.width;
-                    let (below, rest) = s.acts.split_at_mut(l);
-                    let cur = &mut rest[0];
-                    let input: &[f32] = if l == 0 {
-                        &x[step * b * ly.input..(step + 1) * b * ly.input]
-                    } else {
-                        &below[l - 1][step * b * ly.input..(step + 1) * b * ly.input]
-                    };
-                    let (prev, now) = cur.split_at_mut(step * b * h);
-                    let z = &mut now[..b * h];
-                    z.fill(0.0);
-                    add_bias_rows(z, &p[ly.b..ly.b + h]);
-                    gemm(
-                        b,
-                        ly.input,
-                        h,
-                        input,
-                        false,
-                        &p[ly.u..ly.u + ly.input * h],
-                        false,
-                        1.0,
-                        z,
-                    );
-                    if let (Some(w), true) = (ly.w, step > 0) {
-                        let hp = &prev[(step - 1) * b * h..];
-                        gemm(b, h, h, hp, false, &p[w..w + h * h], false, 1.0, z);
-                    }
-                    for v in z.iter_mut() {
-                        *v = v.max(0.0);
-                    }
-                }
-            }
-        }
+        self.hidden_layers().forward(self, p, x, b, t, s);
         let hl = self.last_width();
         let last = &s.acts[self.layers.len() - 1];
         for step in 0..t {
@@ -278,56 +246,6 @@ impl Layout {
                 1.0,
                 yv,
             );
-        }
-    }
-
-    fn forward_lstm(&self, p: &[f32], x: &[f32], b: usize, t: usize, s: &mut Scratch) {
-        let ly = &self.layers[0];
-        let (h, i_dim) = (ly.width, ly.input);
-        let w = ly.w.unwrap_or(0);
-        resize(&mut s.gates, t * b * 4 * h);
-        resize(&mut s.cells, t * b * h);
-        for step in 0..t {
-            let g = &mut s.gates[step * b * 4 * h..(step + 1) * b * 4 * h];
-            add_bias_rows(g, &p[ly.b..ly.b + 4 * h]);
-            gemm(
-                b,
-                i_dim,
-                4 * h,
-                &x[step * b * i_dim..],
-                false,
-                &p[ly.u..ly.u + i_dim * 4 * h],
-                false,
-                1.0,
-                g,
-            );
-            if step > 0 {
-                let hp = &s.acts[0][(step - 1) * b * h..step * b * h];
-                gemm(b, h, 4 * h, hp, false, &p[w..w + h * 4 * h], false, 1.0, g);
-            }
-            for r in 0..b {
-                let gr = &mut g[r * 4 * h..(r + 1) * 4 * h];
-                for k in 0..h {
-                    let (i, f, gg, o) = (
-                        sigmoid(gr[k]),
-                        sigmoid(gr[h + k]),
-                        gr[2 * h + k].tanh(),
-                        sigmoid(gr[3 * h + k]),
-                    );
-                    gr[k] = i;
-                    gr[h + k] = f;
-                    gr[2 * h + k] = gg;
-                    gr[3 * h + k] = o;
-                    let c_prev = if step > 0 {
-                        s.cells[((step - 1) * b + r) * h + k]
-                    } else {
-                        0.0
-                    };
-                    let c = f * c_prev + i * gg;
-                    s.cells[(step * b + r) * h + k] = c;
-                    s.acts[0][(step * b + r) * h + k] = o * c.tanh();
-                }
-            }
         }
     }
 
@@ -376,217 +294,8 @@ impl Layout {
             );
             col_sums_acc(dy, &mut grad[self.c..self.c + out]);
         }
-        if self.is_lstm() {
-            self.backward_lstm(p, x, b, t, grad, s);
-        } else {
-            self.backward_relu(p, x, b, t, grad, s);
-        }
+        self.hidden_layers().backward(self, p, x, b, t, grad, s);
         loss * scale
-    }
-
-    fn backward_relu(
-        &self,
-        p: &[f32],
-        x: &[f32],
-        b: usize,
-        t: usize,
-        grad: &mut [f32],
-        s: &mut Scratch,
-    ) {
-        let out = self.config.output_dim;
-        let n_layers = self.layers.len();
-        let hl = self.last_width();
-        s.da.resize_with(n_layers, Vec::new);
-        s.carry.resize_with(n_layers, Vec::new);
-        for (l, ly) in self.layers.iter().enumerate() {
-            resize(&mut s.da[l], b * ly.width);
-            resize(&mut s.carry[l], b * ly.width);
-        }
-        for step in (0..t).rev() {
-            // dA of the top hidden layer from the output.
-            let dy = &s.dy[step * b * out..(step + 1) * b * out];
-            gemm(
-                b,
-                out,
-                hl,
-                dy,
-                false,
-                &p[self.v..self.v + hl * out],
-                true,
-                0.0,
-                &mut s.da[n_layers - 1],
-            );
-            for l in (0..n_layers).rev() {
-                let ly = &self.layers[l];
-                let h = ly.width;
-                resize(&mut s.dz, b * h);
-                let a = &s.acts[l][step * b * h..(step + 1) * b * h];
-                let recurrent = ly.w.is_some();
-                // dZ = (dA from above + recurrent carry) * relu'(z); relu'(z) = [a > 0].
-                for (k, (dz, &ak)) in s.dz.iter_mut().zip(a).enumerate() {
-                    let d = s.da[l][k] + if recurrent { s.carry[l][k] } else { 0.0 };
-                    *dz = if ak > 0.0 { d } else { 0.0 };
-                }
-                let input: &[f32] = if l == 0 {
-                    &x[step * b * ly.input..(step + 1) * b * ly.input]
-                } else {
-                    &s.acts[l - 1][step * b * ly.input..(step + 1) * b * ly.input]
-                };
-                gemm(
-                    ly.input,
-                    b,
-                    h,
-                    input,
-                    true,
-                    &s.dz,
-                    false,
-                    1.0,
-                    &mut grad[ly.u..ly.u + ly.input * h],
-                );
-                col_sums_acc(&s.dz, &mut grad[ly.b..ly.b + h]);
-                if let Some(w) = ly.w {
-                    if step > 0 {
-                        let hp = &s.acts[l][(step - 1) * b * h..step * b * h];
-                        gemm(
-                            h,
-                            b,
-                            h,
-                            hp,
-                            true,
-                            &s.dz,
-                            false,
-                            1.0,
-                            &mut grad[w..w + h * h],
-                        );
-                        gemm(
-                            b,
-                            h,
-                            h,
-                            &s.dz,
-                            false,
-                            &p[w..w + h * h],
-                            true,
-                            0.0,
-                            &mut s.carry[l],
-                        );
-                    }
-                }
-                if l > 0 {
-                    let (lower, upper) = s.da.split_at_mut(l);
-                    let _ = upper;
-                    gemm(
-                        b,
-                        h,
-                        ly.input,
-                        &s.dz,
-                        false,
-                        &p[ly.u..ly.u + ly.input * h],
-                        true,
-                        0.0,
-                        &mut lower[l - 1],
-                    );
-                }
-            }
-        }
-    }
-
-    fn backward_lstm(
-        &self,
-        p: &[f32],
-        x: &[f32],
-        b: usize,
-        t: usize,
-        grad: &mut [f32],
-        s: &mut Scratch,
-    ) {
-        let out = self.config.output_dim;
-        let ly = &self.layers[0];
-        let (h, i_dim) = (ly.width, ly.input);
-        let w = ly.w.unwrap_or(0);
-        s.da.resize_with(1, Vec::new);
-        s.carry.resize_with(1, Vec::new);
-        resize(&mut s.da[0], b * h);
-        resize(&mut s.carry[0], b * h);
-        resize(&mut s.dc_carry, b * h);
-        resize(&mut s.dz, b * 4 * h);
-        for step in (0..t).rev() {
-            let dy = &s.dy[step * b * out..(step + 1) * b * out];
-            gemm(
-                b,
-                out,
-                h,
-                dy,
-                false,
-                &p[self.v..self.v + h * out],
-                true,
-                0.0,
-                &mut s.da[0],
-            );
-            let g = &s.gates[step * b * 4 * h..(step + 1) * b * 4 * h];
-            for r in 0..b {
-                for k in 0..h {
-                    let idx = r * h + k;
-                    let dh = s.da[0][idx] + s.carry[0][idx];
-                    let (i, f, gg, o) = (
-                        g[r * 4 * h + k],
-                        g[r * 4 * h + h + k],
-                        g[r * 4 * h + 2 * h + k],
-                        g[r * 4 * h + 3 * h + k],
-                    );
-                    let c = s.cells[(step * b + r) * h + k];
-                    let tc = c.tanh();
-                    let c_prev = if step > 0 {
-                        s.cells[((step - 1) * b + r) * h + k]
-                    } else {
-                        0.0
-                    };
-                    let dc = dh * o * (1.0 - tc * tc) + s.dc_carry[idx];
-                    let dz = &mut s.dz[r * 4 * h..(r + 1) * 4 * h];
-                    dz[k] = dc * gg * i * (1.0 - i);
-                    dz[h + k] = dc * c_prev * f * (1.0 - f);
-                    dz[2 * h + k] = dc * i * (1.0 - gg * gg);
-                    dz[3 * h + k] = dh * tc * o * (1.0 - o);
-                    s.dc_carry[idx] = dc * f;
-                }
-            }
-            gemm(
-                i_dim,
-                b,
-                4 * h,
-                &x[step * b * i_dim..(step + 1) * b * i_dim],
-                true,
-                &s.dz,
-                false,
-                1.0,
-                &mut grad[ly.u..ly.u + i_dim * 4 * h],
-            );
-            col_sums_acc(&s.dz, &mut grad[ly.b..ly.b + 4 * h]);
-            if step > 0 {
-                let hp = &s.acts[0][(step - 1) * b * h..step * b * h];
-                gemm(
-                    h,
-                    b,
-                    4 * h,
-                    hp,
-                    true,
-                    &s.dz,
-                    false,
-                    1.0,
-                    &mut grad[w..w + h * 4 * h],
-                );
-                gemm(
-                    b,
-                    4 * h,
-                    h,
-                    &s.dz,
-                    false,
-                    &p[w..w + h * 4 * h],
-                    true,
-                    0.0,
-                    &mut s.carry[0],
-                );
-            }
-        }
     }
 
     /// Outputs of the last forward pass (`t x b x output_dim`).

@@ -242,6 +242,45 @@ impl FusionData {
         std::fs::write(&p, text).map_err(|e| Error::io(&p, e))
     }
 
+    /// The fusion data saved in model directory `dir`, or, when there is none, fitted on
+    /// `ds` and saved there (`notice` is told before the fit, which takes a while).
+    pub fn load_or_fit(
+        dir: &Path,
+        model: &Model,
+        ds: Option<&PairedDataset>,
+        notice: &mut dyn FnMut(&str),
+    ) -> Result<FusionData> {
+        if dir.join(FUSION_JSON).exists() {
+            return FusionData::load(dir);
+        }
+        let ds = ds.ok_or_else(|| Error::NoFusionData {
+            model_dir: dir.to_path_buf(),
+        })?;
+        notice(&format!(
+            "fitting the fusion data (soft-KNN sets, gating variances) on dataset {} ...",
+            ds.fingerprint
+        ));
+        let f = FusionData::fit(ds, model)?;
+        f.save(dir)?;
+        Ok(f)
+    }
+
+    /// Fits the fusion data anew on `ds` and saves it in `dir` (after training, when the
+    /// networks it was fitted with have changed). Models without the networks the fused
+    /// trackers need get none.
+    pub fn refit(dir: &Path, model: &Model, ds: &PairedDataset) -> Result<Option<FusionData>> {
+        let p = dir.join(FUSION_JSON);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
+        }
+        if !(model.networks.contains_key("vdrnnplus") && model.kalman.is_some()) {
+            return Ok(None);
+        }
+        let f = FusionData::fit(ds, model)?;
+        f.save(dir)?;
+        Ok(Some(f))
+    }
+
     pub fn load(dir: &Path) -> Result<FusionData> {
         let p = dir.join(FUSION_JSON);
         let text = crate::io::read_text(&p)?;

@@ -3,10 +3,11 @@
 
 pub mod data;
 pub mod kalman;
+pub mod knn_index;
 pub mod soft_knn;
 pub mod trackers;
 
 pub use data::FusionData;
 pub use kalman::{DiagonalKalman, KalmanFusion, KalmanParams};
 pub use soft_knn::{KnnFrame, KnnTarget, KnnWeighting, NeighbourIndex, SoftKnn, SoftKnnConfig};
-pub use trackers::{build, TRACKERS};
+pub use trackers::TrackerBuilder;

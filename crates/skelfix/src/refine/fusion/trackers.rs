@@ -1,38 +1,14 @@
-//! The nine trackers of Sec. 6.2, each a causal refiner with a stable CLI id.
-//!
-//! | id | what |
-//! |---|---|
-//! | `kinect` | raw Kinect |
-//! | `pdrnn` | pDRNN alone |
-//! | `sknn` | soft-KNN: neighbours of z~_t in S, gating by vDRNN's v~_t (Sec. 4.1) |
-//! | `kf` | Kalman: pDRNN measurement, vDRNN control (Sec. 4.2) |
-//! | `sknnkf` | Kalman, then soft-KNN on its output in S+ gated by vDRNN+ (Sec. 4.3) |
-//! | `sknn-pdrnn` | soft-KNN without pDRNN: neighbours of the raw z_t in S- |
-//! | `sknn-vdrnn` | soft-KNN without vDRNN: gating by the raw velocity z_t - z_{t-1} |
-//! | `naive-sknn` | soft-KNN with z~_{t-1} instead of ẑ_{t-1} in Eq. 5 |
-//! | `kf-pdrnn` | Kalman with the raw velocity as control, Q fitted from it (NOTES.md) |
+//! The paper's trackers (Sec. 6.2), each a causal refiner with a stable CLI id and one builder
+//! function; the method registry ([`crate::refine::methods`]) lists them.
 
 use super::data::FusionData;
 use super::kalman::{DiagonalKalman, KalmanFusion};
 use super::soft_knn::{SoftKnn, SoftKnnConfig};
 use crate::refine::drnn::{JointHold, Model, NetRunner, PdrnnRefiner, VdrnnRefiner};
-use crate::refine::{PassThrough, Refiner};
+use crate::refine::Refiner;
 use crate::skeleton::relative::{from_absolute_vector, to_absolute_vector, velocity};
 use crate::skeleton::{Frame, PoseVector, POSE_DIM};
 use crate::{Error, Result};
-
-/// The trackers, in the paper's order.
-pub const TRACKERS: [&str; 9] = [
-    "kinect",
-    "pdrnn",
-    "sknn",
-    "kf",
-    "sknnkf",
-    "sknn-pdrnn",
-    "sknn-vdrnn",
-    "naive-sknn",
-    "kf-pdrnn",
-];
 
 fn sigma(v: &[f64]) -> Result<PoseVector> {
     v.try_into().map_err(|_| {
@@ -43,80 +19,114 @@ fn sigma(v: &[f64]) -> Result<PoseVector> {
     })
 }
 
-/// Builds tracker `id` from a trained model and its fusion data.
-pub fn build(
+fn kalman_params(model: &Model) -> Result<super::KalmanParams> {
+    model
+        .kalman
+        .clone()
+        .ok_or_else(|| Error::Data("the model has no Kalman parameters".into()))
+}
+
+/// What every tracker builder takes: the trained model, its fusion data and the soft-KNN
+/// settings.
+pub type TrackerBuilder = fn(&Model, &FusionData, &SoftKnnConfig) -> Result<Box<dyn Refiner>>;
+
+/// `pdrnn`: pDRNN alone (Sec. 3).
+pub fn pdrnn(model: &Model) -> Result<Box<dyn Refiner>> {
+    Ok(Box::new(PdrnnRefiner::new(model.network("pdrnn")?)?))
+}
+
+/// `kf`: Kalman fusion, pDRNN measurement and vDRNN control (Sec. 4.2).
+pub fn kf(model: &Model) -> Result<Box<dyn Refiner>> {
+    Ok(Box::new(KalmanFusion::new(
+        model.network("pdrnn")?,
+        model.network("vdrnn")?,
+        kalman_params(model)?,
+    )?))
+}
+
+fn soft_knn_tracker(
     id: &str,
+    variant: Variant,
     model: &Model,
     fusion: &FusionData,
     knn: &SoftKnnConfig,
 ) -> Result<Box<dyn Refiner>> {
-    let p = || model.network("pdrnn");
-    let v = || model.network("vdrnn");
-    let kalman = || {
-        model
-            .kalman
-            .clone()
-            .ok_or_else(|| Error::Data("the model has no Kalman parameters".into()))
-    };
     let params = &fusion.params;
-    Ok(match id {
-        "kinect" => Box::new(PassThrough),
-        "pdrnn" => Box::new(PdrnnRefiner::new(p()?)?),
-        "kf" => Box::new(KalmanFusion::new(p()?, v()?, kalman()?)?),
-        "sknn" | "sknn-pdrnn" | "sknn-vdrnn" | "naive-sknn" => {
-            let (keys, gate, variant) = match id {
-                "sknn" => (&fusion.keys_pdrnn, &params.sigma2_vdrnn, Variant::Standard),
-                "sknn-pdrnn" => (&fusion.keys_raw, &params.sigma2_vdrnn, Variant::RawQuery),
-                "sknn-vdrnn" => (&fusion.keys_pdrnn, &params.sigma2_raw, Variant::RawGate),
-                _ => (&fusion.keys_pdrnn, &params.sigma2_vdrnn, Variant::Naive),
-            };
-            Box::new(SknnTracker {
-                id: id.to_string(),
-                nets: VdrnnRefiner::new(p()?, v()?)?,
-                knn: SoftKnn::new(knn.clone(), keys, &fusion.targets, &sigma(gate)?)?,
-                variant,
-                hold: JointHold::default(),
-                prev_out: None,
-                prev_query: [0.0; POSE_DIM],
-                prev_raw: None,
-                query: [0.0; POSE_DIM],
-                gate: [0.0; POSE_DIM],
-                out: [0.0; POSE_DIM],
-                raw: [0.0; POSE_DIM],
-            })
-        }
-        "sknnkf" => Box::new(SknnKfTracker {
-            kf: KalmanFusion::new(p()?, v()?, kalman()?)?,
-            vplus: NetRunner::new(model.network("vdrnnplus")?)?,
-            knn: SoftKnn::new(
-                knn.clone(),
-                &fusion.keys_kalman,
-                &fusion.targets,
-                &sigma(&params.sigma2_vdrnnplus)?,
-            )?,
-            prev_x: None,
-            prev_out: [0.0; POSE_DIM],
-            vin: [0.0; POSE_DIM],
-            vplus_out: [0.0; POSE_DIM],
-            out: [0.0; POSE_DIM],
-        }),
-        "kf-pdrnn" => Box::new(KfRawControl {
-            pdrnn: PdrnnRefiner::new(p()?)?,
-            filter: DiagonalKalman::new(params.kalman_raw_control.clone())?,
-            hold: JointHold::default(),
-            prev_raw: None,
-            z: [0.0; POSE_DIM],
-            raw: [0.0; POSE_DIM],
-            control: [0.0; POSE_DIM],
-        }),
-        other => {
-            return Err(Error::config(
-                "method",
-                other,
-                format!("known trackers: {}", TRACKERS.join(", ")),
-            ));
-        }
-    })
+    let (keys, gate) = match variant {
+        Variant::Standard | Variant::Naive => (&fusion.keys_pdrnn, &params.sigma2_vdrnn),
+        Variant::RawQuery => (&fusion.keys_raw, &params.sigma2_vdrnn),
+        Variant::RawGate => (&fusion.keys_pdrnn, &params.sigma2_raw),
+    };
+    Ok(Box::new(SknnTracker {
+        id: id.to_string(),
+        nets: VdrnnRefiner::new(model.network("pdrnn")?, model.network("vdrnn")?)?,
+        knn: SoftKnn::new(knn.clone(), keys, &fusion.targets, &sigma(gate)?)?,
+        variant,
+        hold: JointHold::default(),
+        prev_out: None,
+        prev_query: [0.0; POSE_DIM],
+        prev_raw: None,
+        query: [0.0; POSE_DIM],
+        gate: [0.0; POSE_DIM],
+        out: [0.0; POSE_DIM],
+        raw: [0.0; POSE_DIM],
+    }))
+}
+
+/// `sknn`: soft-KNN, neighbours of z~_t in S gated by vDRNN's v~_t (Sec. 4.1).
+pub fn sknn(m: &Model, f: &FusionData, k: &SoftKnnConfig) -> Result<Box<dyn Refiner>> {
+    soft_knn_tracker("sknn", Variant::Standard, m, f, k)
+}
+
+/// `sknn-pdrnn`: soft-KNN without pDRNN, neighbours of the raw z_t in S-.
+pub fn sknn_pdrnn(m: &Model, f: &FusionData, k: &SoftKnnConfig) -> Result<Box<dyn Refiner>> {
+    soft_knn_tracker("sknn-pdrnn", Variant::RawQuery, m, f, k)
+}
+
+/// `sknn-vdrnn`: soft-KNN without vDRNN, gated by the raw velocity z_t - z_{t-1}.
+pub fn sknn_vdrnn(m: &Model, f: &FusionData, k: &SoftKnnConfig) -> Result<Box<dyn Refiner>> {
+    soft_knn_tracker("sknn-vdrnn", Variant::RawGate, m, f, k)
+}
+
+/// `naive-sknn`: soft-KNN with z~_{t-1} instead of ẑ_{t-1} in Eq. 5.
+pub fn naive_sknn(m: &Model, f: &FusionData, k: &SoftKnnConfig) -> Result<Box<dyn Refiner>> {
+    soft_knn_tracker("naive-sknn", Variant::Naive, m, f, k)
+}
+
+/// `sknnkf`: Kalman fusion, then soft-KNN on its output in S+ gated by vDRNN+ (Sec. 4.3).
+pub fn sknnkf(model: &Model, fusion: &FusionData, knn: &SoftKnnConfig) -> Result<Box<dyn Refiner>> {
+    Ok(Box::new(SknnKfTracker {
+        kf: KalmanFusion::new(
+            model.network("pdrnn")?,
+            model.network("vdrnn")?,
+            kalman_params(model)?,
+        )?,
+        vplus: NetRunner::new(model.network("vdrnnplus")?)?,
+        knn: SoftKnn::new(
+            knn.clone(),
+            &fusion.keys_kalman,
+            &fusion.targets,
+            &sigma(&fusion.params.sigma2_vdrnnplus)?,
+        )?,
+        prev_x: None,
+        prev_out: [0.0; POSE_DIM],
+        vin: [0.0; POSE_DIM],
+        vplus_out: [0.0; POSE_DIM],
+        out: [0.0; POSE_DIM],
+    }))
+}
+
+/// `kf-pdrnn`: Kalman with the raw velocity as control, Q fitted from it (NOTES.md).
+pub fn kf_pdrnn(model: &Model, fusion: &FusionData, _: &SoftKnnConfig) -> Result<Box<dyn Refiner>> {
+    Ok(Box::new(KfRawControl {
+        pdrnn: PdrnnRefiner::new(model.network("pdrnn")?)?,
+        filter: DiagonalKalman::new(fusion.params.kalman_raw_control.clone())?,
+        hold: JointHold::default(),
+        prev_raw: None,
+        z: [0.0; POSE_DIM],
+        raw: [0.0; POSE_DIM],
+        control: [0.0; POSE_DIM],
+    }))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

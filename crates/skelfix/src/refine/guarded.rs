@@ -1,0 +1,539 @@
+//! A learned tracker made safe for recordings it was not trained on.
+//!
+//! Off UI-PRMD the networks can make raw Kinect worse (jerkier, stretched bones, motion on still
+//! joints). This refiner runs the learned tracker `L` beside a classic filter `S` that never
+//! hurt accuracy on other labs' recordings (a per-joint constant-velocity Kalman filter,
+//! `kalman-cv`) and, per frame:
+//!
+//! 1. **Body confidence** from jerk: per refined joint, a running geometric mean of the third
+//!    backward difference (m/frame³, plus a floor ε) of `L` and of `S`,
+//!    `g_X = exp(EMA(ln(|Δ³X_t| + ε)))` with time constant `gate_time_s`; their ratio over the
+//!    body `r = exp(mean_j(ln g_L - ln g_S))`, and `w_body = clamp((r_max - r) / (r_max - 1), 0,
+//!    1)`, itself averaged over `gate_time_s`. A geometric mean follows the median of a skewed
+//!    distribution: raw recordings' rare glitches must not outweigh a learned output's steady
+//!    jitter. Measured with the UI-PRMD fast model: through the networks UI-PRMD's held-out
+//!    subjects stay at `w ≈ 0.99`, the 68 s Krajjat Kinect v2 recording falls to a median of
+//!    0.4. The first `warmup_s` after a reset keep `w_body = 1`: the networks' windows are
+//!    filling and their start is not their steady state.
+//! 2. **Size confidence** per joint: with `c = |L - S|` (m), `w_size = clamp((2 c_max - c) /
+//!    c_max, 0, 1)`, averaged over `gate_time_s`: corrections far beyond training's are not
+//!    trusted.
+//! 3. **Blend**: `p = S + w_body w_size (L - S)` for the 16 joints the networks refine. The
+//!    weights change slowly: a fast change of `w` would itself move the joint by `Δw |L - S|`.
+//! 4. **All 25 joints consistent**: a joint outside the 16 (head, hands, feet, tips, thumbs)
+//!    hangs from its blended parent by its safe-filtered bone vector, `p_c = p_parent + (S_c -
+//!    S_parent)`, so it follows its refined parent rigidly instead of stretching the bone.
+//! 5. **Bone lengths from the recording itself**: each bone's running mean length over the
+//!    frames so far where both ends were tracked (cumulative for `bone_window_frames`, then a
+//!    moving average over as many); a bone further than `bone_tolerance` from it is pulled to
+//!    the nearest bound, rebuilding the tree from SpineBase outward with each bone's direction
+//!    kept. The lengths are this person's, not the training subjects'.
+//!
+//! Joints the input lacks in a frame are not tracked in the output either. The defaults were
+//! chosen with `cargo run --release -p skelfix --example guard_probe -- DATASET MODEL REC`
+//! (UI-PRMD test split and the Krajjat recording; numbers in the README).
+
+use crate::refine::drnn::Model;
+use crate::refine::Refiner;
+use crate::skeleton::{Frame, JointId, TrackingState, N_JOINTS, PAPER_JOINTS};
+use crate::{Error, Result, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// The trajectory whose jerk the learned output's is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JerkReference {
+    /// The raw input: the learned output must be no jerkier than what came in.
+    Raw,
+    /// The safe filter's output (stricter).
+    Safe,
+}
+
+/// The guard's settings (plain data; checked by [`GuardConfig::check`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct GuardConfig {
+    /// Jerk ratio `r` at which the learned output is no longer trusted at all (> 1).
+    pub jerk_ratio_max: f64,
+    /// What the learned output's jerk is compared with.
+    pub jerk_reference: JerkReference,
+    /// Jerk floor ε (m/frame³): below it both are still and the ratio means nothing.
+    pub jerk_floor_m_per_frame3: f64,
+    /// Correction size `c_max` (m) up to which the learned output is fully trusted; none past
+    /// `2 c_max`.
+    pub max_correction_m: f64,
+    /// Time constant of the jerk averages and of the confidence (s).
+    pub gate_time_s: f64,
+    /// Seconds after a reset during which the learned output is trusted while the averages
+    /// fill (the networks' start is not their steady state).
+    pub warmup_s: f64,
+    /// Frames over which the bone lengths are averaged.
+    pub bone_window_frames: usize,
+    /// Relative deviation from the running mean length a bone may keep (0: every bone at its
+    /// mean length; 0.05: lengths within ±5% stay as they are, the rest are pulled to the
+    /// nearest bound).
+    pub bone_tolerance: f64,
+    /// Whether the confidence gate runs (off: the learned output everywhere, for ablations).
+    pub gate: bool,
+    /// Whether bone lengths are set from the recording (off: as blended, for ablations).
+    pub fix_bone_lengths: bool,
+}
+
+impl Default for GuardConfig {
+    fn default() -> Self {
+        GuardConfig {
+            jerk_ratio_max: 2.0,
+            jerk_reference: JerkReference::Safe,
+            jerk_floor_m_per_frame3: 2e-4,
+            max_correction_m: 0.12,
+            gate_time_s: 0.5,
+            warmup_s: 1.0,
+            bone_window_frames: 300,
+            bone_tolerance: 0.03,
+            gate: true,
+            fix_bone_lengths: true,
+        }
+    }
+}
+
+impl GuardConfig {
+    pub fn check(&self) -> Result<()> {
+        let bad = |field, v: f64, why: &str| Err(Error::config(field, v, why));
+        if !(self.jerk_ratio_max.is_finite() && self.jerk_ratio_max > 1.0) {
+            return bad(
+                "jerk_ratio_max",
+                self.jerk_ratio_max,
+                "must be finite and > 1",
+            );
+        }
+        if !(self.jerk_floor_m_per_frame3.is_finite() && self.jerk_floor_m_per_frame3 > 0.0) {
+            return bad(
+                "jerk_floor_m_per_frame3",
+                self.jerk_floor_m_per_frame3,
+                "must be > 0",
+            );
+        }
+        if !(self.max_correction_m.is_finite() && self.max_correction_m > 0.0) {
+            return bad("max_correction_m", self.max_correction_m, "must be > 0");
+        }
+        if !(self.gate_time_s.is_finite() && self.gate_time_s > 0.0) {
+            return bad("gate_time_s", self.gate_time_s, "must be > 0");
+        }
+        if !(self.bone_tolerance.is_finite() && (0.0..1.0).contains(&self.bone_tolerance)) {
+            return bad("bone_tolerance", self.bone_tolerance, "must be in [0, 1)");
+        }
+        if !(self.warmup_s.is_finite() && self.warmup_s >= 0.0) {
+            return bad("warmup_s", self.warmup_s, "must be finite and >= 0");
+        }
+        if self.bone_window_frames == 0 {
+            return bad("bone_window_frames", 0.0, "must be at least 1");
+        }
+        Ok(())
+    }
+}
+
+/// Joints in an order where every parent comes before its children (SpineBase first).
+fn topological_order() -> [JointId; N_JOINTS] {
+    let depth = |j: JointId| {
+        let mut d = 0;
+        let mut p = j.parent();
+        while let Some(q) = p {
+            d += 1;
+            p = q.parent();
+        }
+        d
+    };
+    let mut order = JointId::ALL;
+    order.sort_by_key(|j| (depth(*j), j.index()));
+    order
+}
+
+/// The last four values of a joint's trajectory, for the third difference.
+#[derive(Clone, Copy, Default)]
+struct History {
+    x: [Vec3; 4],
+    n: usize,
+}
+
+impl History {
+    fn push(&mut self, p: Vec3) -> Option<f64> {
+        self.x = [self.x[1], self.x[2], self.x[3], p];
+        self.n = (self.n + 1).min(4);
+        (self.n == 4).then(|| {
+            let [a, b, c, d] = self.x;
+            (d - c * 3.0 + b * 3.0 - a).norm()
+        })
+    }
+}
+
+#[derive(Clone, Copy)]
+struct JointGate {
+    learned: History,
+    safe: History,
+    energy_learned: f64,
+    energy_safe: f64,
+    confidence: f64,
+    size_confidence: f64,
+    /// Whether the energies and the confidence have their first value yet.
+    started: bool,
+}
+
+impl Default for JointGate {
+    fn default() -> Self {
+        JointGate {
+            learned: History::default(),
+            safe: History::default(),
+            energy_learned: 0.0,
+            energy_safe: 0.0,
+            confidence: 1.0,
+            size_confidence: 1.0,
+            started: false,
+        }
+    }
+}
+
+/// The learned tracker behind the guard.
+pub struct Guarded {
+    id: String,
+    learned: Box<dyn Refiner>,
+    safe: Box<dyn Refiner>,
+    cfg: GuardConfig,
+    order: [JointId; N_JOINTS],
+    refined: [bool; N_JOINTS],
+    gates: [JointGate; N_JOINTS],
+    /// Running mean bone length (m) from each joint to its parent, and frames counted.
+    bone: [(f64, usize); N_JOINTS],
+    last_time: Option<f64>,
+    /// The body-wide confidence from the jerk ratio, and whether it has a value yet.
+    body_confidence: f64,
+    /// Seconds since the last reset.
+    elapsed_s: f64,
+}
+
+impl Guarded {
+    pub fn new(
+        id: &str,
+        learned: Box<dyn Refiner>,
+        safe: Box<dyn Refiner>,
+        cfg: GuardConfig,
+    ) -> Result<Guarded> {
+        cfg.check()?;
+        let mut refined = [false; N_JOINTS];
+        for j in PAPER_JOINTS {
+            refined[j.index()] = true;
+        }
+        Ok(Guarded {
+            id: id.to_string(),
+            learned,
+            safe,
+            cfg,
+            order: topological_order(),
+            refined,
+            gates: [JointGate::default(); N_JOINTS],
+            bone: [(0.0, 0); N_JOINTS],
+            last_time: None,
+            body_confidence: 1.0,
+            elapsed_s: 0.0,
+        })
+    }
+
+    /// The current confidence in the learned output of joint `j` (0 = the safe filter's).
+    pub fn body_confidence(&self) -> f64 {
+        self.body_confidence
+    }
+    pub fn confidence(&self, j: JointId) -> f64 {
+        self.gates[j.index()].confidence
+    }
+}
+
+impl Refiner for Guarded {
+    fn name(&self) -> &str {
+        &self.id
+    }
+    fn reset(&mut self) {
+        self.learned.reset();
+        self.safe.reset();
+        self.gates = [JointGate::default(); N_JOINTS];
+        self.bone = [(0.0, 0); N_JOINTS];
+        self.last_time = None;
+        self.body_confidence = 1.0;
+        self.elapsed_s = 0.0;
+    }
+    fn step(&mut self, frame: &Frame) -> Result<Frame> {
+        let learned = self.learned.step(frame)?;
+        let safe = self.safe.step(frame)?;
+        let dt = match self.last_time {
+            Some(t) if frame.time > t => frame.time - t,
+            _ => 1.0 / crate::refine::WORKING_RATE_HZ,
+        };
+        self.last_time = Some(frame.time);
+        // Exponential-average gain for one step of dt against the time constant.
+        let gain = 1.0 - (-dt / self.cfg.gate_time_s).exp();
+        let floor = self.cfg.jerk_floor_m_per_frame3;
+        let mut out = *frame;
+        let (mut body_learned, mut body_reference, mut body_joints) = (0.0, 0.0, 0usize);
+        for j in self.order {
+            let i = j.index();
+            if !frame.state(j).has_position() {
+                out.clear(j);
+                self.gates[i] = JointGate::default();
+                continue;
+            }
+            let s = safe.positions[i];
+            if !self.refined[i] {
+                continue;
+            }
+            let l = learned.positions[i];
+            let x = frame.positions[i];
+            let g = &mut self.gates[i];
+            let cmax = self.cfg.max_correction_m;
+            let w_size = ((2.0 * cmax - (l - s).norm()) / cmax).clamp(0.0, 1.0);
+            let reference = match self.cfg.jerk_reference {
+                JerkReference::Raw => x,
+                JerkReference::Safe => s,
+            };
+            if let (Some(jl), Some(js)) = (g.learned.push(l), g.safe.push(reference)) {
+                // The first third difference starts the averages (no warm-up from zero,
+                // which would distrust every short recording's first second).
+                let k = if g.started { gain } else { 1.0 };
+                // Log magnitudes (a running geometric mean, which follows the median of a
+                // skewed distribution): a raw recording's rare glitches would otherwise
+                // outweigh a learned output's steady jitter.
+                g.energy_learned += k * ((jl + floor).ln() - g.energy_learned);
+                g.energy_safe += k * ((js + floor).ln() - g.energy_safe);
+                g.started = true;
+            }
+            if g.started {
+                body_learned += g.energy_learned;
+                body_reference += g.energy_safe;
+                body_joints += 1;
+            }
+            // The size confidence, averaged so it changes slowly (see the module doc).
+            g.size_confidence += gain * (w_size - g.size_confidence);
+        }
+        // The body's jerk ratio decides how far the learned output is trusted at all: a
+        // recording the networks handle is far smoother through them than raw (UI-PRMD: about
+        // a third), one they do not handle is jerkier (the Krajjat recording: 2.4 times).
+        let rmax = self.cfg.jerk_ratio_max;
+        let w_jerk = if body_joints > 0 {
+            // The ratio of the geometric-mean jerks over the body.
+            let r = ((body_learned - body_reference) / body_joints as f64).exp();
+            ((rmax - r) / (rmax - 1.0)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        // The networks' own start (their 7- and 20-frame windows filling, the fusion's state
+        // settling) is jerkier than their steady state: judged during it, every short
+        // recording would fall back to the safe filter. The confidence stays 1 while the
+        // averages fill, then follows the ratio.
+        self.elapsed_s += dt;
+        if self.elapsed_s > self.cfg.warmup_s && body_joints > 0 {
+            self.body_confidence += gain * (w_jerk - self.body_confidence);
+        }
+        for j in self.order {
+            let i = j.index();
+            if !self.refined[i] || !frame.state(j).has_position() {
+                continue;
+            }
+            let (l, s) = (learned.positions[i], safe.positions[i]);
+            let w = if self.cfg.gate {
+                self.gates[i].size_confidence * self.body_confidence
+            } else {
+                1.0
+            };
+            self.gates[i].confidence = w;
+            out.positions[i] = s + (l - s) * w;
+        }
+        // Extremities hang from their blended parents.
+        for j in self.order {
+            let i = j.index();
+            if self.refined[i] || !frame.state(j).has_position() {
+                continue;
+            }
+            let s = safe.positions[i];
+            out.positions[i] = match j.parent() {
+                Some(p) if out.state(p).has_position() => {
+                    out.positions[p.index()] + (s - safe.positions[p.index()])
+                }
+                _ => s,
+            };
+        }
+        if !self.cfg.fix_bone_lengths {
+            return Ok(out);
+        }
+        // Bone lengths: learn from frames where both ends are really tracked, then impose.
+        let placed = out;
+        for j in self.order {
+            let i = j.index();
+            let Some(p) = j.parent() else { continue };
+            if !(placed.state(j).has_position() && placed.state(p).has_position()) {
+                continue;
+            }
+            let v = placed.positions[i] - placed.positions[p.index()];
+            let len = v.norm();
+            if frame.state(j) == TrackingState::Tracked && frame.state(p) == TrackingState::Tracked
+            {
+                let (mean, n) = &mut self.bone[i];
+                *n += 1;
+                let k = (*n).min(self.cfg.bone_window_frames) as f64;
+                *mean += (len - *mean) / k;
+            }
+            let (mean, n) = self.bone[i];
+            let tol = self.cfg.bone_tolerance;
+            let target = len.clamp(mean * (1.0 - tol), mean * (1.0 + tol));
+            let dir = if n > 0 && len > 1e-9 {
+                v * (target / len)
+            } else {
+                v
+            };
+            out.positions[i] = out.positions[p.index()] + dir;
+        }
+        Ok(out)
+    }
+}
+
+/// The safe filter: the per-joint constant-velocity Kalman filter at its documented defaults
+/// (`kalman-cv`), which kept every recording from other labs at least as accurate as raw.
+fn safe_filter() -> Result<Box<dyn Refiner>> {
+    use crate::refine::baselines::{kalman, BaselineConfig, KalmanCvParams};
+    BaselineConfig::new(&kalman::CV_FAMILY, &KalmanCvParams::default()).build("kalman-cv")
+}
+
+/// `kf-guarded`: the Kalman fusion (Sec. 4.2) behind the guard.
+pub fn kf_guarded(model: &Model) -> Result<Box<dyn Refiner>> {
+    let learned = crate::refine::fusion::trackers::kf(model)?;
+    Ok(Box::new(Guarded::new(
+        "kf-guarded",
+        learned,
+        safe_filter()?,
+        GuardConfig::default(),
+    )?))
+}
+
+/// `pdrnn-guarded`: pDRNN alone (Sec. 3) behind the guard.
+pub fn pdrnn_guarded(model: &Model) -> Result<Box<dyn Refiner>> {
+    let learned = crate::refine::fusion::trackers::pdrnn(model)?;
+    Ok(Box::new(Guarded::new(
+        "pdrnn-guarded",
+        learned,
+        safe_filter()?,
+        GuardConfig::default(),
+    )?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::refine::baselines::tests::noisy_sequence;
+    use crate::refine::methods::{self, BuildInputs};
+
+    fn kalman() -> Box<dyn Refiner> {
+        let knn = Default::default();
+        methods::build("kalman-cv", BuildInputs::none(&knn))
+            .unwrap()
+            .refiner
+    }
+
+    /// A "learned" tracker that adds jitter: the guard falls back to the safe filter.
+    struct Jittery(crate::rng::Rng);
+    impl Refiner for Jittery {
+        fn name(&self) -> &str {
+            "jittery"
+        }
+        fn reset(&mut self) {}
+        fn step(&mut self, f: &Frame) -> Result<Frame> {
+            let mut o = *f;
+            for p in o.positions.iter_mut() {
+                *p += Vec3::new(0.02 * self.0.normal(), 0.02 * self.0.normal(), 0.0);
+            }
+            Ok(o)
+        }
+    }
+
+    #[test]
+    fn jittery_learned_output_is_not_trusted_and_bones_keep_their_length() {
+        let input = noisy_sequence(200, 5);
+        let cfg = GuardConfig::default();
+        let tol = cfg.bone_tolerance;
+        let mut g = Guarded::new(
+            "g",
+            Box::new(Jittery(crate::rng::Rng::new(1))),
+            kalman(),
+            cfg,
+        )
+        .unwrap();
+        // The same guard without the bone-length pass: its output must be the safe filter's.
+        let mut plain = Guarded::new(
+            "g",
+            Box::new(Jittery(crate::rng::Rng::new(1))),
+            kalman(),
+            GuardConfig {
+                fix_bone_lengths: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut s = kalman();
+        let mut worst = 0.0f64;
+        let mut lengths = Vec::new();
+        for (t, f) in input.iter().enumerate() {
+            let y = g.step(f).unwrap();
+            let p = plain.step(f).unwrap();
+            let z = s.step(f).unwrap();
+            // One second of warm-up, then the confidence decays with a 0.5 s time constant.
+            if t > 90 {
+                assert!(g.body_confidence() < 0.05, "frame {t}: {}", g.body_confidence());
+                assert!(g.confidence(JointId::ElbowLeft) < 0.05, "frame {t}");
+                worst = worst.max((p.position(JointId::Neck) - z.position(JointId::Neck)).norm());
+                lengths.push(
+                    (y.position(JointId::ElbowLeft) - y.position(JointId::ShoulderLeft)).norm(),
+                );
+            }
+        }
+        assert!(worst < 0.005, "{worst}");
+        let mean = lengths.iter().sum::<f64>() / lengths.len() as f64;
+        let spread = lengths.iter().map(|l| (l - mean).abs()).fold(0.0, f64::max);
+        // Within the tolerance around the running mean (which itself moves a little).
+        assert!(spread < (2.0 * tol + 1e-3) * mean, "bone length moves by {spread} m");
+    }
+
+    #[test]
+    fn a_smooth_learned_output_is_trusted() {
+        let input = noisy_sequence(120, 8);
+        // The safe filter as the "learned" one: no jerkier than itself, no correction.
+        let mut g = Guarded::new("g", kalman(), kalman(), GuardConfig::default()).unwrap();
+        for f in &input {
+            g.step(f).unwrap();
+        }
+        assert!(g.confidence(JointId::KneeRight) > 0.9);
+    }
+
+    #[test]
+    fn lost_joints_stay_lost_and_the_guard_is_causal() {
+        let input = noisy_sequence(60, 3);
+        let mk = || {
+            Guarded::new(
+                "g",
+                Box::new(Jittery(crate::rng::Rng::new(2))),
+                kalman(),
+                GuardConfig::default(),
+            )
+            .unwrap()
+        };
+        let (mut a, mut b) = (mk(), mk());
+        let mut changed = input.clone();
+        for f in &mut changed[40..] {
+            f.positions[3] += Vec3::new(0.3, 0.0, 0.0);
+        }
+        for t in 0..60 {
+            let ya = a.step(&input[t]).unwrap();
+            let yb = b.step(&changed[t]).unwrap();
+            if t < 40 {
+                assert_eq!(ya, yb, "frame {t}");
+            }
+            if (10..13).contains(&t) {
+                assert_eq!(ya.state(JointId::HandLeft), TrackingState::NotTracked);
+            }
+        }
+    }
+}

@@ -1,0 +1,432 @@
+//! The method registry: every method the tool can run, in one table. The CLI's value lists and
+//! help, `skelfix methods`, the evaluation and report lists, the report's figure groups and a
+//! method's kind all derive from [`METHODS`]; adding a method is its file plus one line here.
+
+use crate::dataset::{PairedDataset, Split};
+use crate::refine::baselines::{self, holt, kalman, one_euro, savgol, BaselineConfig};
+use crate::refine::baselines::{HoltParams, Objective, Tuning};
+use crate::refine::drnn::Model;
+use crate::refine::fusion::{trackers, FusionData, SoftKnnConfig, TrackerBuilder};
+use crate::refine::guarded;
+use crate::refine::sanitise::Sanitised;
+use crate::refine::{PassThrough, Refiner};
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// What kind of method an entry is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MethodFamily {
+    /// The input, unchanged.
+    Raw,
+    /// The paper's trackers and ablations (Sec. 6.2); they need a trained model.
+    Paper,
+    /// A learned tracker behind the guard that keeps it from making raw input worse
+    /// ([`crate::refine::guarded`]).
+    Guarded,
+    /// A classic filter at its documented default parameters.
+    Baseline,
+    /// A classic filter whose parameters a search chooses on a dataset's validation split.
+    Tuned,
+}
+
+impl MethodFamily {
+    pub fn label(self) -> &'static str {
+        match self {
+            MethodFamily::Raw => "raw",
+            MethodFamily::Paper => "paper tracker",
+            MethodFamily::Guarded => "learned, guarded",
+            MethodFamily::Baseline => "baseline",
+            MethodFamily::Tuned => "baseline, tuned",
+        }
+    }
+}
+
+/// The paper's own number for a method (Sec. 6.2, Fig. 3 and 4; its data, not UI-PRMD), or
+/// what its text says where it gives none.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PaperResult {
+    pub ape_m: Option<f64>,
+    pub aje_m_per_frame3: Option<f64>,
+    #[serde(skip_serializing_if = "str::is_empty")]
+    pub note: &'static str,
+}
+
+const fn paper(ape_m: f64, aje_m_per_frame3: f64) -> Option<PaperResult> {
+    Some(PaperResult {
+        ape_m: Some(ape_m),
+        aje_m_per_frame3: Some(aje_m_per_frame3),
+        note: "",
+    })
+}
+
+const fn paper_says(note: &'static str) -> Option<PaperResult> {
+    Some(PaperResult {
+        ape_m: None,
+        aje_m_per_frame3: None,
+        note,
+    })
+}
+
+/// The report's figures that pick a subset of the methods.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Figure {
+    /// Jerk-error histogram of the paper's trackers (Fig. 5 analogue).
+    JerkHistogramPaper,
+    /// Jerk-error histogram of sknnkf against the tuned classic filters (Fig. 6 analogue).
+    JerkHistogramBaselines,
+    /// Position error per joint.
+    PerJointApe,
+}
+
+/// How a method is built.
+#[derive(Clone, Copy)]
+pub enum Build {
+    /// Raw input, unchanged.
+    Raw,
+    /// A tracker from trained networks alone.
+    Network(fn(&Model) -> Result<Box<dyn Refiner>>),
+    /// A tracker from trained networks and the fusion data fitted with them (soft-KNN sets,
+    /// gating variances).
+    Fused(TrackerBuilder),
+    /// A classic filter with fixed parameters.
+    Baseline(fn() -> BaselineConfig),
+    /// A classic filter tuned on a dataset's validation split, starting from these parameters.
+    Tuned(fn() -> BaselineConfig),
+}
+
+/// One entry of the registry.
+#[derive(Clone, Copy)]
+pub struct Method {
+    /// The CLI id.
+    pub id: &'static str,
+    pub family: MethodFamily,
+    /// One line for `skelfix methods` and `--help`.
+    pub summary: &'static str,
+    pub paper: Option<PaperResult>,
+    /// The report figures that show it (besides the ones that show every method).
+    pub figures: &'static [Figure],
+    pub build: Build,
+}
+
+impl Method {
+    /// Whether the output at frame t depends only on frames up to t (every method so far).
+    pub fn causal(&self) -> bool {
+        true
+    }
+    /// Frames of look-ahead the method needs before it emits frame t.
+    pub fn lag_frames(&self) -> usize {
+        0
+    }
+    pub fn needs_model(&self) -> bool {
+        matches!(self.build, Build::Network(_) | Build::Fused(_))
+    }
+    /// The fusion data fitted beside a model (the shipped model has none).
+    pub fn needs_fusion_data(&self) -> bool {
+        matches!(self.build, Build::Fused(_))
+    }
+    /// A tuned method needs a paired dataset to tune on.
+    pub fn needs_dataset(&self) -> bool {
+        matches!(self.build, Build::Tuned(_))
+    }
+    /// A classic filter (fixed or tuned).
+    pub fn is_baseline(&self) -> bool {
+        matches!(self.build, Build::Baseline(_) | Build::Tuned(_))
+    }
+    /// A fixed baseline's parameters (a tuned one's starting point).
+    pub fn baseline_config(&self) -> Option<BaselineConfig> {
+        match self.build {
+            Build::Baseline(c) | Build::Tuned(c) => Some(c()),
+            _ => None,
+        }
+    }
+    pub fn shown_in(&self, figure: Figure) -> bool {
+        self.figures.contains(&figure)
+    }
+    /// What `skelfix methods --json` prints for the entry.
+    pub fn describe(&self) -> MethodInfo {
+        MethodInfo {
+            id: self.id,
+            family: self.family,
+            summary: self.summary,
+            needs_model: self.needs_model(),
+            needs_fusion_data: self.needs_fusion_data(),
+            needs_dataset: self.needs_dataset(),
+            causal: self.causal(),
+            lag_frames: self.lag_frames(),
+            paper: self.paper,
+            parameters: match self.build {
+                Build::Baseline(c) | Build::Tuned(c) => Some(c().to_json()),
+                _ => None,
+            },
+        }
+    }
+}
+
+/// A registry entry as data (`skelfix methods --json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct MethodInfo {
+    pub id: &'static str,
+    pub family: MethodFamily,
+    pub summary: &'static str,
+    pub needs_model: bool,
+    pub needs_fusion_data: bool,
+    pub needs_dataset: bool,
+    pub causal: bool,
+    pub lag_frames: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paper: Option<PaperResult>,
+    /// A baseline's parameters (a tuned one's starting point).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<serde_json::Value>,
+}
+
+use Figure::{JerkHistogramBaselines as HB, JerkHistogramPaper as HP, PerJointApe as PJ};
+use MethodFamily::{Baseline as B, Guarded as G, Paper as P, Raw as R, Tuned as T};
+
+macro_rules! params {
+    ($family:expr, $params:expr) => {{
+        fn make() -> BaselineConfig {
+            BaselineConfig::new(&$family, &$params)
+        }
+        make
+    }};
+}
+
+/// Every method, in table order: raw, the paper's trackers in its order, the classic filters,
+/// their tuned forms.
+#[rustfmt::skip]
+pub static METHODS: &[Method] = &[
+    Method { id: "kinect", family: R, summary: "raw input, unchanged", paper: paper(0.058, 0.0063), figures: &[HP, HB, PJ], build: Build::Raw },
+    Method { id: "pdrnn", family: P, summary: "pDRNN pose correction alone (Sec. 3)", paper: paper(0.026, 0.006), figures: &[HP, PJ], build: Build::Network(trackers::pdrnn) },
+    Method { id: "sknn", family: P, summary: "soft-KNN: neighbours of the pDRNN pose, gated by vDRNN (Sec. 4.1)", paper: paper(0.0427, 0.0016), figures: &[HP], build: Build::Fused(trackers::sknn) },
+    Method { id: "kf", family: P, summary: "Kalman fusion: pDRNN measurement, vDRNN control (Sec. 4.2)", paper: paper(0.0297, 0.0016), figures: &[HP, PJ], build: Build::Network(trackers::kf) },
+    Method { id: "sknnkf", family: P, summary: "Kalman fusion, then soft-KNN gated by vDRNN+ (Sec. 4.3)", paper: paper(0.0454, 0.0011), figures: &[HP, HB, PJ], build: Build::Fused(trackers::sknnkf) },
+    Method { id: "sknn-pdrnn", family: P, summary: "ablation: soft-KNN on the raw pose, without pDRNN", paper: paper_says("APE above Kinect's"), figures: &[], build: Build::Fused(trackers::sknn_pdrnn) },
+    Method { id: "sknn-vdrnn", family: P, summary: "ablation: soft-KNN gated by the raw velocity, without vDRNN", paper: paper_says("no number given"), figures: &[], build: Build::Fused(trackers::sknn_vdrnn) },
+    Method { id: "naive-sknn", family: P, summary: "ablation: soft-KNN with the previous pDRNN pose in Eq. 5", paper: paper_says("small AJE reduction"), figures: &[], build: Build::Fused(trackers::naive_sknn) },
+    Method { id: "kf-pdrnn", family: P, summary: "ablation: Kalman with the raw velocity as control", paper: paper_says("APE above Kinect's; AJE near the fused methods'"), figures: &[], build: Build::Fused(trackers::kf_pdrnn) },
+    Method { id: "kf-guarded", family: G, summary: "kf where it is no jerkier than kalman-cv, kalman-cv elsewhere; all 25 joints, the recording's bone lengths", paper: None, figures: &[PJ], build: Build::Network(guarded::kf_guarded) },
+    Method { id: "pdrnn-guarded", family: G, summary: "pdrnn behind the same guard", paper: None, figures: &[], build: Build::Network(guarded::pdrnn_guarded) },
+    Method { id: "holt-gesture", family: B, summary: "Kinect SDK Holt filter, gesture preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::GESTURE)) },
+    Method { id: "holt-menu", family: B, summary: "Kinect SDK Holt filter, menu preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::MENU)) },
+    Method { id: "holt-smooth", family: B, summary: "Kinect SDK Holt filter, very smooth preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::SMOOTH)) },
+    Method { id: "one-euro", family: B, summary: "One Euro filter (with the 2023 derivative fix)", paper: None, figures: &[], build: Build::Baseline(params!(one_euro::FAMILY, baselines::OneEuroParams::default())) },
+    Method { id: "kalman-cv", family: B, summary: "per-joint constant-velocity Kalman filter", paper: None, figures: &[], build: Build::Baseline(params!(kalman::CV_FAMILY, baselines::KalmanCvParams::default())) },
+    Method { id: "kalman-ca", family: B, summary: "per-joint constant-acceleration Kalman filter", paper: None, figures: &[], build: Build::Baseline(params!(kalman::CA_FAMILY, baselines::KalmanCaParams::default())) },
+    Method { id: "savgol", family: B, summary: "causal Savitzky-Golay filter", paper: None, figures: &[], build: Build::Baseline(params!(savgol::SAVGOL_FAMILY, baselines::SavGolParams::default())) },
+    Method { id: "moving-average", family: B, summary: "causal moving average", paper: None, figures: &[], build: Build::Baseline(params!(savgol::MOVING_AVERAGE_FAMILY, baselines::MovingAverageParams::default())) },
+    Method { id: "holt-tuned", family: T, summary: "Holt, tuned on the validation split", paper: None, figures: &[HB, PJ], build: Build::Tuned(params!(holt::FAMILY, HoltParams::GESTURE)) },
+    Method { id: "one-euro-tuned", family: T, summary: "One Euro, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(one_euro::FAMILY, baselines::OneEuroParams::default())) },
+    Method { id: "kalman-cv-tuned", family: T, summary: "constant-velocity Kalman, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(kalman::CV_FAMILY, baselines::KalmanCvParams::default())) },
+    Method { id: "kalman-ca-tuned", family: T, summary: "constant-acceleration Kalman, tuned on the validation split", paper: None, figures: &[], build: Build::Tuned(params!(kalman::CA_FAMILY, baselines::KalmanCaParams::default())) },
+    Method { id: "savgol-tuned", family: T, summary: "Savitzky-Golay, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(savgol::SAVGOL_FAMILY, baselines::SavGolParams::default())) },
+    Method { id: "moving-average-tuned", family: T, summary: "moving average, tuned on the validation split", paper: None, figures: &[], build: Build::Tuned(params!(savgol::MOVING_AVERAGE_FAMILY, baselines::MovingAverageParams::default())) },
+];
+
+/// The method `refine` runs when none is named.
+pub const DEFAULT_METHOD: &str = "sknnkf";
+
+/// Evaluations a tuned baseline's search may spend on the validation split.
+pub const TUNING_EVALUATIONS: usize = 150;
+
+/// The registry entry of `id`.
+pub fn get(id: &str) -> Result<&'static Method> {
+    METHODS
+        .iter()
+        .find(|m| m.id == id)
+        .ok_or_else(|| Error::UnknownMethod {
+            id: id.to_string(),
+            known: ids().join(", "),
+        })
+}
+
+/// The methods of one family, in table order.
+pub fn of_family(family: MethodFamily) -> impl Iterator<Item = &'static Method> {
+    METHODS.iter().filter(move |m| m.family == family)
+}
+
+/// Every method id, in table order.
+pub fn ids() -> Vec<&'static str> {
+    METHODS.iter().map(|m| m.id).collect()
+}
+
+/// The filter family named `filter` (`holt`, `one_euro`, ...), for reading a config back.
+pub fn family(filter: &str) -> Option<&'static baselines::Family> {
+    METHODS.iter().find_map(|m| match m.build {
+        Build::Baseline(c) | Build::Tuned(c) if c().family().filter == filter => Some(c().family()),
+        _ => None,
+    })
+}
+
+/// What building a method may need: a paired dataset (to tune on), a trained model with its
+/// fusion data, and the soft-KNN settings.
+#[derive(Clone, Copy)]
+pub struct BuildInputs<'a> {
+    pub dataset: Option<&'a PairedDataset>,
+    pub model: Option<&'a Model>,
+    pub fusion: Option<&'a FusionData>,
+    pub knn: &'a SoftKnnConfig,
+}
+
+impl<'a> BuildInputs<'a> {
+    /// Nothing but the soft-KNN settings: enough for raw and the fixed classic filters.
+    pub fn none(knn: &'a SoftKnnConfig) -> Self {
+        BuildInputs {
+            dataset: None,
+            model: None,
+            fusion: None,
+            knn,
+        }
+    }
+}
+
+/// A built method: the refiner, a baseline's parameters, a tuned baseline's search.
+pub struct Built {
+    pub refiner: Box<dyn Refiner>,
+    pub config: Option<BaselineConfig>,
+    pub tuning: Option<Tuning>,
+}
+
+impl Method {
+    /// Builds the method; a tuned one is first tuned on the dataset's validation split.
+    pub fn build(&self, inputs: BuildInputs<'_>) -> Result<Built> {
+        let mut built = self.build_bare(inputs)?;
+        built.refiner = Box::new(Sanitised::new(built.refiner));
+        Ok(built)
+    }
+
+    fn build_bare(&self, inputs: BuildInputs<'_>) -> Result<Built> {
+        let id = self.id;
+        let model = || {
+            inputs.model.ok_or_else(|| Error::NeedsModel {
+                method: id.to_string(),
+            })
+        };
+        Ok(match self.build {
+            Build::Raw => Built {
+                refiner: Box::new(PassThrough),
+                config: None,
+                tuning: None,
+            },
+            Build::Network(build) => Built {
+                refiner: build(model()?)?,
+                config: None,
+                tuning: None,
+            },
+            Build::Fused(build) => {
+                let model = model()?;
+                let fusion = inputs.fusion.ok_or_else(|| Error::NeedsFusionData {
+                    method: id.to_string(),
+                })?;
+                Built {
+                    refiner: build(model, fusion, inputs.knn)?,
+                    config: None,
+                    tuning: None,
+                }
+            }
+            Build::Baseline(config) => {
+                let config = config();
+                Built {
+                    refiner: config.build(id)?,
+                    config: Some(config),
+                    tuning: None,
+                }
+            }
+            Build::Tuned(start) => {
+                let ds = inputs.dataset.ok_or_else(|| Error::NeedsDataset {
+                    method: id.to_string(),
+                })?;
+                let valid: Vec<_> = ds.split(Split::Valid).collect();
+                let t =
+                    baselines::tune(&start(), &valid, &Objective::default(), TUNING_EVALUATIONS)?;
+                Built {
+                    refiner: t.config.build(id)?,
+                    config: Some(t.config.clone()),
+                    tuning: Some(t),
+                }
+            }
+        })
+    }
+}
+
+/// Builds method `id` (see [`Method::build`]).
+pub fn build(id: &str, inputs: BuildInputs<'_>) -> Result<Built> {
+    get(id)?.build(inputs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::refine::baselines::Scale;
+
+    #[test]
+    fn ids_are_unique_and_kebab_case() {
+        let mut seen = std::collections::BTreeSet::new();
+        for m in METHODS {
+            assert!(seen.insert(m.id), "{} twice", m.id);
+            assert!(
+                m.id.chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-'),
+                "{}",
+                m.id
+            );
+        }
+        assert!(get(DEFAULT_METHOD).is_ok());
+    }
+
+    /// Knob values survive the trip through the typed parameters and through JSON, for every
+    /// filter family, at the registry's values and at values moved inside each knob's range.
+    #[test]
+    fn knobs_round_trip_through_params_and_json() {
+        for m in METHODS {
+            let (Build::Baseline(c) | Build::Tuned(c)) = m.build else {
+                continue;
+            };
+            let config = c();
+            let family = config.family();
+            assert_eq!(config.values().len(), family.knobs.len(), "{}", m.id);
+            let moved: Vec<f64> = family
+                .knobs
+                .iter()
+                .zip(config.values())
+                .map(|(k, v)| match k.scale {
+                    Scale::Lin(lo, hi) => (lo + hi) / 3.0,
+                    Scale::Log { lo, hi, .. } => (lo * hi).sqrt(),
+                    Scale::Int(lo, hi) => ((lo + hi) / 2).max(*v as usize) as f64,
+                })
+                .collect();
+            for values in [config.values().to_vec(), moved] {
+                let c2 = config.with_values(values.clone());
+                let json = serde_json::to_string(&c2).unwrap();
+                let back: BaselineConfig = serde_json::from_str(&json).unwrap();
+                assert_eq!(back, c2, "{}: {json}", m.id);
+                assert_eq!(back.values(), values.as_slice(), "{}", m.id);
+                let fields = c2.to_json();
+                for k in family.knobs {
+                    assert!(
+                        fields.get(k.name).is_some(),
+                        "{}: knob {} not a field",
+                        m.id,
+                        k.name
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn unknown_and_unbuildable_methods_say_why() {
+        let e = get("holt-fancy").err().unwrap().to_string();
+        assert!(e.contains("holt-fancy") && e.contains("kalman-cv"), "{e}");
+        let knn = SoftKnnConfig::default();
+        let none = BuildInputs::none(&knn);
+        let e = build("kf", none).err().unwrap().to_string();
+        assert!(e.contains("kf") && e.contains("--model"), "{e}");
+        let e = build("holt-tuned", none).err().unwrap().to_string();
+        assert!(e.contains("holt-tuned") && e.contains("--dataset"), "{e}");
+        assert!(build("kinect", none).is_ok());
+        assert!(build("one-euro", none).is_ok());
+    }
+}

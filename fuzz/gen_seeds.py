@@ -1,0 +1,205 @@
+#!/usr/bin/env python3
+"""Writes the seed corpora under fuzz/corpus/<target>/.
+
+Seeds are generated (synthetic motion in each format's published layout) except the UI-PRMD
+ones, which are the first rows of real files from ../shared/data/ui-prmd (PDDL 1.0, public
+domain). No GPL (krajjat) or other licensed data is copied: those formats get generated seeds.
+Usage: python3 fuzz/gen_seeds.py [path/to/shared/data]
+"""
+import gzip, json, math, os, struct, sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DATA = sys.argv[1] if len(sys.argv) > 1 else os.path.join(HERE, "..", "..", "shared", "data")
+OUT = os.path.join(HERE, "corpus")
+
+K2 = ["SpineBase", "SpineMid", "Neck", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft",
+      "HandLeft", "ShoulderRight", "ElbowRight", "WristRight", "HandRight", "HipLeft",
+      "KneeLeft", "AnkleLeft", "FootLeft", "HipRight", "KneeRight", "AnkleRight", "FootRight",
+      "SpineShoulder", "HandTipLeft", "ThumbLeft", "HandTipRight", "ThumbRight"]
+
+
+def put(target, name, data):
+    d = os.path.join(OUT, target)
+    os.makedirs(d, exist_ok=True)
+    if isinstance(data, str):
+        data = data.encode()
+    assert len(data) < 20_000, (target, name, len(data))
+    open(os.path.join(d, name), "wb").write(data)
+
+
+def pose(t, j):
+    return (0.1 * math.sin(t + j), 0.05 * j - 0.4, 2.2 + 0.01 * math.cos(t))
+
+
+def fnv(b):
+    h = 0xcbf29ce484222325
+    for x in b:
+        h = ((h ^ x) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+# csv, as `skelfix convert` writes it
+def csv(frames, joints, states=True):
+    s = "# skelfix-csv 1; units: metres, seconds; state: 0 not tracked, 1 inferred, 2 tracked\ntime"
+    for n in joints:
+        s += f",{n}_x,{n}_y,{n}_z" + (f",{n}_state" if states else "")
+    s += "\n"
+    for i in range(frames):
+        t = i / 30
+        s += f"{t:.6f}"
+        for j, n in enumerate(joints):
+            if i == 2 and j == 1:
+                s += ",,,," + "0" if states else ",0,0,0"
+                continue
+            x, y, z = pose(t, j)
+            s += f",{x:.6f},{y:.6f},{z:.6f}" + (f",{2 if j % 3 else 1}" if states else "")
+        s += "\n"
+    return s
+
+
+put("csv", "seed-k2-5", csv(5, K2[:8]))
+put("csv", "seed-nostate", csv(3, K2[:3], states=False))
+put("csv", "seed-gz", gzip.compress(csv(4, K2[:4]).encode()))
+
+
+def jsonl_line(t, joints):
+    return json.dumps({"time": t, "joints": {n: {"pos": list(pose(t, j)),
+                                                 "state": ["not_tracked", "inferred", "tracked"][j % 3]}
+                                             for j, n in enumerate(joints)}})
+
+
+put("jsonl", "seed-4", "\n".join(jsonl_line(i / 30, K2[:6]) for i in range(4)) + "\n")
+put("jsonl", "seed-utf16", ("\n".join(jsonl_line(i / 30, K2[:2]) for i in range(2))).encode("utf-16"))
+put("jsonl_line", "seed-1", jsonl_line(0.5, K2[:5]))
+put("jsonl_line", "seed-nostate", json.dumps({"time": 0, "joints": {"Head": {"pos": [0, 1, 2]}}}))
+
+# UI-PRMD: first rows of real (public-domain) files; generated rows when the data are absent
+ui = os.path.join(DATA, "ui-prmd")
+def head_rows(path, n):
+    with gzip.open(path, "rt") as f:
+        return "".join(next(f) for _ in range(n))
+try:
+    for rep, n in [("m01_s01_e01", 3), ("m07_s02_e03", 2)]:
+        p = head_rows(os.path.join(ui, "kinect", "positions", rep + "_positions.txt.gz"), n)
+        a = head_rows(os.path.join(ui, "kinect", "angles", rep + "_angles.txt.gz"), n)
+        put("ui_prmd_kinect", f"seed-{rep}", p + "\0" + a)
+        v = head_rows(os.path.join(ui, "vicon", "positions", rep + "_positions.txt.gz"), n)
+        put("ui_prmd_vicon", f"seed-{rep}", v)
+except (OSError, StopIteration):
+    row = ",".join(f"{(k % 7) * 3.0:.3f}" for k in range(66)) + "\n"
+    put("ui_prmd_kinect", "seed-gen", row * 2 + "\0" + row * 2)
+    put("ui_prmd_vicon", "seed-gen", (",".join(f"{100 + k * 11.0:.2f}" for k in range(117)) + "\n") * 2)
+
+# BVH, CMU-3dsMax joint names, centimetres
+CHAIN = [("Hips", None, (0, 0, 0)), ("LeftHip", 0, (9, -5, 0)), ("LeftKnee", 1, (0, -42, 0)),
+         ("LeftAnkle", 2, (0, -40, 0)), ("LeftToe", 3, (0, -6, 12)), ("RightHip", 0, (-9, -5, 0)),
+         ("RightKnee", 5, (0, -42, 0)), ("RightAnkle", 6, (0, -40, 0)), ("RightToe", 7, (0, -6, 12)),
+         ("Chest", 0, (0, 20, 0)), ("LowerNeck", 9, (0, 25, 0)), ("Neck", 10, (0, 8, 0)),
+         ("Head", 11, (0, 12, 0)), ("LeftShoulder", 10, (17, 0, 0)), ("LeftElbow", 13, (28, 0, 0)),
+         ("LeftWrist", 14, (25, 0, 0)), ("RightShoulder", 10, (-17, 0, 0)),
+         ("RightElbow", 16, (-28, 0, 0)), ("RightWrist", 17, (-25, 0, 0))]
+def bvh(frames):
+    kids = {}
+    for i, (_, p, _) in enumerate(CHAIN):
+        kids.setdefault(p, []).append(i)
+    out = ["HIERARCHY"]
+    def emit(i, depth):
+        name, p, off = CHAIN[i]
+        pad = "  " * depth
+        out.append(f"{pad}{'ROOT' if p is None else 'JOINT'} {name}")
+        out.append(pad + "{")
+        out.append(f"{pad}  OFFSET {off[0]} {off[1]} {off[2]}")
+        ch = "6 Xposition Yposition Zposition Zrotation Xrotation Yrotation" if p is None else "3 Zrotation Xrotation Yrotation"
+        out.append(f"{pad}  CHANNELS {ch}")
+        for k in kids.get(i, []):
+            emit(k, depth + 1)
+        if i not in kids:
+            out.append(f"{pad}  End Site\n{pad}  {{\n{pad}    OFFSET 0 -3 0\n{pad}  }}")
+        out.append(pad + "}")
+    emit(0, 0)
+    out.append(f"MOTION\nFrames: {frames}\nFrame Time: 0.0333333")
+    n = 6 + 3 * (len(CHAIN) - 1)
+    for f in range(frames):
+        out.append(" ".join(f"{(k * 1.5 + f) % 20:.3f}" if k != 1 else "95.0" for k in range(n)))
+    return "\n".join(out) + "\n"
+put("bvh", "seed-3", bvh(3))
+put("bvh", "seed-0", bvh(0))
+
+# Kinect v2 SDK body frame (the SDK's own JSON shape), UTF-8 and UTF-16
+def kframe(ticks, numeric=False):
+    joints = [{"JointType": j if numeric else n, "TrackingState": (j % 3) if numeric else ["NotTracked", "Inferred", "Tracked"][j % 3],
+               "Position": dict(zip("XYZ", pose(ticks / 1e7, j))),
+               "Orientation": {"X": 0, "Y": 0, "Z": 0, "W": 1}} for j, n in enumerate(K2)]
+    return json.dumps({"Timestamp": ticks, "Bodies": [{"IsTracked": False}, {"IsTracked": True, "TrackingId": 72057594037928000, "Joints": joints}]}, indent=1)
+put("kinect_json", "seed-names", kframe(636000000000000000))
+put("kinect_json", "seed-codes-utf16", kframe(1000, numeric=True).encode("utf-16-le"))
+put("kinect_json", "seed-nobody", json.dumps({"Timestamp": 5, "Bodies": []}))
+
+# Krajjat-style TSV: a key/value header block, then the Timestamp row
+def tsv(frames, joints):
+    s = "FrameID\t1\nSensorID\t0\nDate recording\t2021-01-01 00:00:00\nFloor plane\t0\t1\t0\t0\n"
+    s += "Timestamp\t" + "\t".join(f"{n}_{a}" for n in joints for a in "XYZ") + "\n"
+    for i in range(frames):
+        t = i * 0.06
+        cells = []
+        for j, _ in enumerate(joints):
+            cells += ["", "", ""] if (i, j) == (1, 0) else [f"{v:.5f}" for v in pose(t, j)]
+        s += f"{t:.3f}\t" + "\t".join(cells) + "\n"
+    return s
+put("krajjat_tsv", "seed-4", tsv(4, K2[:21]))
+put("krajjat_tsv", "seed-small", tsv(2, ["Head", "Neck"]))
+
+# NTU RGB+D .skeleton in the published layout
+def ntu(frames, bodies=1):
+    s = f"{frames}\n"
+    for f in range(frames):
+        s += f"{bodies if f else 0}\n" if f == 0 and frames > 2 else f"{bodies}\n"
+        if f == 0 and frames > 2:
+            continue
+        for b in range(bodies):
+            s += f"7205759403793{b}101 0 1 1 1 1 0 0.1 0.2 2\n25\n"
+            for j in range(25):
+                x, y, z = pose(f / 30, j)
+                s += f"{x + b:.5f} {y:.5f} {z:.5f} 250.1 200.2 960.5 540.4 0.9 0.1 0.1 0.1 {2 if j % 4 else 1}\n"
+    return s
+put("ntu", "seed-2", ntu(2))
+put("ntu", "seed-3-2bodies", ntu(3, 2))
+
+# A model directory: model.json, a NUL byte, weights.safetensors (the fuzz target's framing)
+def model():
+    hid = [2]
+    n = 48 * 2 + 2 * 2 + 2 + 2 * 48 + 48
+    vals = [((k * 37) % 11 - 5) * 0.01 for k in range(n)]
+    raw = b"".join(struct.pack("<f", v) for v in vals)
+    hdr = json.dumps({"pdrnn": {"dtype": "F32", "shape": [n], "data_offsets": [0, len(raw)]}}).encode()
+    st = struct.pack("<Q", len(hdr)) + hdr + raw
+    norm = {"mean": [0.0] * 48, "std": [0.1] * 48}
+    mf = {"format_version": 1, "skelfix_version": "0.1.0", "dataset_fingerprint": "0000000000000000",
+          "preset": "fuzz", "networks": {"pdrnn": {
+              "config": {"architecture": "drnn", "input_dim": 48, "output_dim": 48, "hidden": hid, "recurrent_layer": 0},
+              "root_encoding": "correction", "window": 7, "n_params": n, "input_norm": norm, "output_norm": norm,
+              "curve": [{"iteration": 1, "evaluations": 2, "seconds": 0.5, "train_loss": 0.2, "valid_loss": None}],
+              "stop": "MaxEpochs", "settings": {}, "weights_fnv1a64": f"{fnv(raw):016x}"}},
+          "kalman": {"q": [1e-6] * 48, "r": [2e-6] * 48}}
+    return json.dumps(mf).encode() + b"\0" + st
+put("model", "seed-tiny", model())
+
+# A paired dataset (pairs.skp) with two short repetitions
+def store():
+    joints = ["SpineBase", "SpineMid", "Head"]
+    reps = []
+    body = b""
+    for r, n in [(1, 3), (2, 2)]:
+        reps.append({"id": f"m01_s0{r}_e01", "exercise": 1, "subject": r, "repetition": 1,
+                     "split": ["train", "test"][r - 1], "n_frames": n, "time_scale": 1.0,
+                     "time_offset_s": 0.0, "kinect_ape_m": 0.05})
+        for f in range(n):
+            body += struct.pack("<d", f / 30)
+            for side in range(2):
+                for j in range(len(joints)):
+                    body += struct.pack("<fffB", *pose(f / 30 + side, j), 2 if j else 1)
+    hdr = json.dumps({"format_version": 1, "joints": joints, "frame_rate_hz": 30.0, "reps": reps, "config": {}}).encode()
+    out = b"SKFXPAIR" + struct.pack("<I", 1) + struct.pack("<Q", len(hdr)) + hdr + body
+    return out + struct.pack("<Q", fnv(out))
+put("store", "seed-2reps", store())
+print("seeds written to", OUT)
