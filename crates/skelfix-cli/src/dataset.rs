@@ -10,6 +10,80 @@ use std::path::PathBuf;
 pub enum DatasetCommand {
     /// Pair UI-PRMD's Kinect and Vicon recordings (time and rigid alignment, mocap joint centres).
     UiPrmd(UiPrmdArgs),
+    /// A training set for users' input: a paired dataset plus simulated pairs from its mocap and
+    /// from BVH clips, under sensor setups drawn over wide ranges (distance, height, pitch, body
+    /// size, facing, 15/30 Hz).
+    Mix(MixArgs),
+}
+
+#[derive(Args)]
+pub struct MixArgs {
+    /// The paired dataset to extend (from `skelfix dataset ui-prmd`).
+    #[arg(long)]
+    pub base: PathBuf,
+    /// Folders of BVH clips (searched recursively); a MANIFEST.csv with a `license` column in a
+    /// folder excludes its non-commercial (NC) clips unless --include-nc.
+    #[arg(long)]
+    pub clips: Vec<PathBuf>,
+    /// Keep clips whose licence forbids commercial use (then so does the model trained on them).
+    #[arg(long)]
+    pub include_nc: bool,
+    /// Simulated copies of each training repetition.
+    #[arg(long, default_value_t = 1)]
+    pub copies: usize,
+    /// Simulated copies of each clip piece.
+    #[arg(long, default_value_t = 3)]
+    pub clip_copies: usize,
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Output directory for pairs.skp and mix.json.
+    #[arg(short, long)]
+    pub out: PathBuf,
+}
+
+/// BVH files under `dir`, sorted, without those a MANIFEST.csv there marks non-commercial.
+fn licensed_clips(dir: &std::path::Path, include_nc: bool) -> Result<Vec<PathBuf>> {
+    let mut nc = std::collections::BTreeSet::new();
+    let manifest = dir.join("MANIFEST.csv");
+    if manifest.exists() && !include_nc {
+        let text = std::fs::read_to_string(&manifest)
+            .with_context(|| format!("reading {}", manifest.display()))?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str| header.iter().position(|h| h.trim() == name);
+        if let (Some(p), Some(l)) = (col("path"), col("license")) {
+            for line in lines {
+                // Descriptions may hold quoted commas, but path and licence do not: the
+                // licence is the field that names one.
+                let fields: Vec<&str> = line.split(',').collect();
+                let licence_nc = fields.iter().any(|f| f.contains("BY-NC"));
+                if licence_nc || fields.get(l).is_some_and(|f| f.contains("NC")) {
+                    if let Some(path) = fields.get(p) {
+                        nc.insert(dir.join(path));
+                    }
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let rd = std::fs::read_dir(&d).with_context(|| format!("reading {}", d.display()))?;
+        for e in rd.flatten() {
+            let path = e.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path
+                .extension()
+                .is_some_and(|x| x.eq_ignore_ascii_case("bvh"))
+                && !nc.contains(&path)
+            {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
 }
 
 #[derive(Args)]
@@ -42,8 +116,54 @@ pub struct UiPrmdArgs {
     pub threads: usize,
 }
 
+fn mix(a: MixArgs) -> Result<()> {
+    let base = dataset::load(&a.base).with_context(|| format!("loading {}", a.base.display()))?;
+    let mut clips = Vec::new();
+    for dir in &a.clips {
+        for f in licensed_clips(dir, a.include_nc)? {
+            match skelfix::io::read(&f, &Default::default()) {
+                Ok(seq) => clips.push((f.display().to_string(), seq)),
+                Err(e) => eprintln!("skipping {}: {e}", f.display()),
+            }
+        }
+    }
+    let cfg = dataset::mix::MixConfig {
+        copies_per_rep: a.copies,
+        copies_per_clip: a.clip_copies,
+        seed: a.seed,
+        ..Default::default()
+    };
+    let bar = Progress::new("simulating");
+    let report = dataset::mix::build_mix(
+        &base,
+        &clips,
+        &cfg,
+        &Default::default(),
+        &a.out,
+        &mut |d, t| bar.update(d, t, ""),
+    )?;
+    drop(bar);
+    for s in &report.skipped {
+        eprintln!("skipped {s}");
+    }
+    let path = a.out.join("mix.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&report)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    println!(
+        "{} real reps, {} simulated copies, {} simulated clip pieces from {} clips; frames {:?}; wrote {}",
+        report.real_reps,
+        report.simulated_reps,
+        report.clip_pieces,
+        clips.len(),
+        report.frames_by_split,
+        a.out.join(dataset::store::PAIRS_FILE).display()
+    );
+    Ok(())
+}
+
 pub fn run(cmd: DatasetCommand) -> Result<()> {
     match cmd {
+        DatasetCommand::Mix(a) => mix(a),
         DatasetCommand::UiPrmd(a) => {
             let d = UiPrmdConfig::default();
             let cfg = UiPrmdConfig {

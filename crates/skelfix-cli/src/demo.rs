@@ -6,8 +6,10 @@
 use crate::progress::Progress;
 use anyhow::{Context, Result};
 use clap::Args;
-use skelfix::dataset::{self, UiPrmdConfig};
+use skelfix::dataset::{self, Split, UiPrmdConfig};
 use skelfix::simulator::demo::{write_synthetic, SyntheticConfig};
+use skelfix::training::drnn::{OptimizerConfig, Preset, TrainConfig, TrainProgress, Which};
+use skelfix::training::model_dir::train_into;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -25,6 +27,45 @@ pub struct DemoArgs {
     /// Seed of the synthetic subjects, motion and simulated errors.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+}
+
+/// A progress bar per network for [`train_into`]'s callback, with the losses as its message.
+pub fn training_progress() -> impl FnMut(&TrainProgress) {
+    let mut bars: Vec<(String, Progress)> = Vec::new();
+    move |p| {
+        if bars.last().map(|b| b.0.as_str()) != Some(p.network) {
+            bars.push((p.network.to_string(), Progress::new(p.network)));
+        }
+        let msg = format!(
+            "loss {} valid {} best {}",
+            if p.train_loss.is_finite() {
+                format!("{:.5}", p.train_loss)
+            } else {
+                "-".into()
+            },
+            p.valid_loss.map_or("-".into(), |v| format!("{v:.5}")),
+            p.best_valid_loss.map_or("-".into(), |v| format!("{v:.5}"))
+        );
+        if let Some((_, b)) = bars.last() {
+            b.update(p.iteration, p.max_iterations, &msg);
+        }
+    }
+}
+
+/// The `fast` preset; with `quick`, one epoch (or L-BFGS iteration) per network and no
+/// augmented copies.
+fn train_config(quick: bool) -> TrainConfig {
+    let mut cfg = TrainConfig::preset(Preset::Fast);
+    if quick {
+        cfg.augment.copies = 0;
+        for net in [&mut cfg.pdrnn, &mut cfg.vdrnn, &mut cfg.vdrnnplus] {
+            match &mut net.optimizer {
+                OptimizerConfig::Lbfgs(l) => l.max_iterations = 1,
+                OptimizerConfig::Adam(ad) => ad.epochs = 1,
+            }
+        }
+    }
+    cfg
 }
 
 pub fn run(a: DemoArgs) -> Result<()> {
@@ -66,25 +107,24 @@ pub fn run(a: DemoArgs) -> Result<()> {
             );
         }
     }
+    let ds = dataset::load(&ds_dir)
+        .with_context(|| format!("loading the dataset {}", ds_dir.display()))?;
     println!("[2/3] training (fast preset)");
-    crate::train::run(crate::train::TrainArgs {
-        iterations: a.quick.then_some(1),
-        augment: a.quick.then_some(0),
-        ..crate::train::TrainArgs::preset(
-            ds_dir.clone(),
-            model_dir.clone(),
-            skelfix::training::drnn::Preset::Fast,
-        )
-    })?;
+    let trained = Instant::now();
+    train_into(
+        &model_dir,
+        &ds,
+        &train_config(a.quick),
+        Which::All,
+        &mut training_progress(),
+    )?;
+    println!(
+        "trained in {:.0} s; wrote {}",
+        trained.elapsed().as_secs_f64(),
+        model_dir.display()
+    );
     println!("[3/3] evaluating every tracker and baseline, writing the report");
-    crate::report::run(crate::report::ReportArgs {
-        dataset: ds_dir,
-        model: model_dir,
-        out: report_dir.clone(),
-        split: skelfix::dataset::Split::Test,
-        methods: None,
-        skeleton_exercises: 4,
-    })?;
+    crate::report::write_report(&ds, &model_dir, &report_dir, Split::Test, None, 4)?;
     println!(
         "demo finished in {:.0} s: {}",
         started.elapsed().as_secs_f64(),

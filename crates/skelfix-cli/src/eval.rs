@@ -3,13 +3,16 @@
 
 use crate::inspect::InputArgs;
 use crate::progress::Progress;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
 use skelfix::experiment::evaluate;
+use skelfix::experiment::suite::{run_suite, SuiteInputs};
 use skelfix::refine::drnn::Model;
 use skelfix::refine::fusion::{FusionData, KnnFrame, KnnTarget, KnnWeighting, SoftKnnConfig};
 use skelfix::refine::methods::{self, BuildInputs};
+use skelfix::refine::OutputTimes;
+use skelfix::simulator::domain::standard_sweep;
 use std::path::{Path, PathBuf};
 
 /// The fusion data saved beside the model, or fitted on the dataset (and saved) when absent.
@@ -74,45 +77,96 @@ impl KnnArgs {
 
 #[derive(Args)]
 pub struct EvalArgs {
+    /// A paired dataset: its split is evaluated against the mocap; with --suite, also the
+    /// simulated domain sweeps of its test subjects.
     #[arg(long)]
-    pub dataset: PathBuf,
+    pub dataset: Option<PathBuf>,
+    /// A trained model directory (default: the model shipped with the tool).
     #[arg(long)]
-    pub model: PathBuf,
+    pub model: Option<PathBuf>,
     /// The split to evaluate on.
     #[arg(long, value_enum, default_value_t = Split::Test)]
     pub split: Split,
-    /// Print JSON: {"methods": [{"name", "ape_m", "aje_m_per_frame3", ...}]}.
+    /// Print JSON: {"default_method", "methods": [{"name", "ape_m", "aje_m_per_frame3", ...}]},
+    /// or with --suite / --recording {"default_method", "suite": {...}}.
     #[arg(long)]
     pub json: bool,
-    /// Method ids, comma-separated (default: every method; `skelfix methods` lists them).
+    /// Method ids, comma-separated (default: every method the inputs allow; `skelfix methods`
+    /// lists them).
     #[arg(long, value_delimiter = ',', value_parser = method_parser())]
     pub methods: Option<Vec<String>>,
+    /// A recording without ground truth (any supported format; repeatable): ground-truth-free
+    /// measures (jerk, bone-length CV, motion added to still joints) of each method against it.
+    #[arg(long)]
+    pub recording: Vec<PathBuf>,
+    /// The cross-domain suite: the recordings, the dataset's test split and the simulated
+    /// domain sweeps (distance, pitch, body size, rate, facing), with every check where a
+    /// method does worse than raw.
+    #[arg(long)]
+    pub suite: bool,
+    /// Test repetitions simulated per sweep setting.
+    #[arg(long, default_value_t = 20)]
+    pub sweep_reps: usize,
+    /// Seed of the simulated sweeps.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     #[command(flatten)]
     pub knn: KnnArgs,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
-    let ds =
-        dataset::load(&a.dataset).with_context(|| format!("loading {}", a.dataset.display()))?;
-    let model = Model::load(&a.model)?;
-    if model.dataset_fingerprint != ds.fingerprint {
-        eprintln!(
-            "warning: the model was trained on dataset {}, this is {}",
-            model.dataset_fingerprint, ds.fingerprint
-        );
+    let ds = match &a.dataset {
+        Some(d) => Some(dataset::load(d).with_context(|| format!("loading {}", d.display()))?),
+        None => None,
+    };
+    let model = load_model(a.model.as_deref())?;
+    if let Some(ds) = &ds {
+        if model.dataset_fingerprint != ds.fingerprint && a.model.is_some() {
+            eprintln!(
+                "warning: the model was trained on dataset {}, this is {}",
+                model.dataset_fingerprint, ds.fingerprint
+            );
+        }
     }
-    let fd = fusion_data(&a.model, &model, Some(&ds))?;
-    let fd = Some(&fd);
-    let methods: Vec<String> = a
-        .methods
-        .unwrap_or_else(|| methods::ids().iter().map(|s| s.to_string()).collect());
+    // Fusion data only beside a model directory (the shipped model has none).
+    let fd = match &a.model {
+        Some(dir)
+            if ds.is_some()
+                || dir
+                    .join(skelfix::refine::fusion::data::FUSION_JSON)
+                    .exists() =>
+        {
+            Some(fusion_data(dir, &model, ds.as_ref())?)
+        }
+        _ => None,
+    };
+    let methods: Vec<String> = a.methods.clone().unwrap_or_else(|| {
+        methods::METHODS
+            .iter()
+            .filter(|m| {
+                (fd.is_some() || !m.needs_fusion_data()) && (ds.is_some() || !m.needs_dataset())
+            })
+            .map(|m| m.id.to_string())
+            .collect()
+    });
     let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
     let knn = a.knn.config();
-    let split = a.split;
+    if a.suite || !a.recording.is_empty() {
+        return suite(&a, ds.as_ref(), &model, fd.as_ref(), &ids, &knn);
+    }
+    let Some(ds) = ds else {
+        bail!("give --dataset DIR (a paired dataset), or --recording FILE / --suite");
+    };
     let bar = Progress::new("evaluating");
-    let report = evaluate(&ds, &model, fd, &ids, split, &knn, &mut |m, d, t| {
-        bar.update(d, t, m)
-    })?;
+    let report = evaluate(
+        &ds,
+        &model,
+        fd.as_ref(),
+        &ids,
+        a.split,
+        &knn,
+        &mut |m, d, t| bar.update(d, t, m),
+    )?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
@@ -163,12 +217,71 @@ pub struct RefineArgs {
     /// Output: .csv or .jsonl.
     #[arg(short, long)]
     pub out: PathBuf,
+    /// Frame times of the output when the input is not at 30 Hz: the input's own (the same
+    /// frames out as in) or 30 Hz.
+    #[arg(long, value_enum, default_value_t = OutputTimes::Input)]
+    pub times: OutputTimes,
     /// The paired dataset: fits the fusion data if the model directory lacks it, and tunes a
     /// `-tuned` baseline on its validation split.
     #[arg(long)]
     pub dataset: Option<PathBuf>,
     #[command(flatten)]
     pub opts: InputArgs,
+}
+
+/// `eval --suite` / `eval --recording`: the cross-domain suite.
+fn suite(
+    a: &EvalArgs,
+    ds: Option<&dataset::PairedDataset>,
+    model: &Model,
+    fd: Option<&FusionData>,
+    ids: &[&str],
+    knn: &SoftKnnConfig,
+) -> Result<()> {
+    let mut recordings = Vec::new();
+    for p in &a.recording {
+        let name = p
+            .file_name()
+            .and_then(|s| s.to_str())
+            .unwrap_or("recording");
+        let seq = skelfix::io::read(p, &Default::default())?;
+        recordings.push((name.to_string(), seq));
+    }
+    let inputs = SuiteInputs {
+        dataset: if a.suite { ds } else { None },
+        recordings,
+        sweep: if a.suite && ds.is_some() {
+            standard_sweep()
+        } else {
+            Vec::new()
+        },
+        sim: Default::default(),
+        seed: a.seed,
+        max_sweep_reps: a.sweep_reps,
+    };
+    let mut build = |id: &str| -> skelfix::Result<Box<dyn skelfix::refine::Refiner>> {
+        Ok(methods::build(
+            id,
+            BuildInputs {
+                dataset: ds,
+                model: Some(model),
+                fusion: fd,
+                knn,
+            },
+        )?
+        .refiner)
+    };
+    let report = run_suite(&inputs, ids, &mut build, &mut |m| eprintln!("suite: {m}"))?;
+    if a.json {
+        let doc = serde_json::json!({
+            "default_method": methods::DEFAULT_METHOD,
+            "suite": report,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        crate::suite::print(&report);
+    }
+    Ok(())
 }
 
 pub fn refine(a: RefineArgs) -> Result<()> {
@@ -199,16 +312,19 @@ pub fn refine(a: RefineArgs) -> Result<()> {
     if let Some(t) = tuning {
         eprintln!("tuned parameters: {}", serde_json::to_string(&t.config)?);
     }
-    let mut seq = skelfix::io::read(&a.input, &a.opts.options()?)?;
-    if let Some(r) = skelfix::refine::at_working_rate(&seq)? {
+    let seq = skelfix::io::read(&a.input, &a.opts.options()?)?;
+    let (out, resampled) = skelfix::refine::refine_recording(tracker.as_mut(), &seq, a.times)?;
+    if resampled {
         eprintln!(
-            "input is {:.1} Hz: resampling to {} Hz first",
+            "input is {:.1} Hz: refined at {} Hz, written at {} times",
             seq.rate().unwrap_or(f64::NAN),
-            skelfix::refine::WORKING_RATE_HZ
+            skelfix::refine::WORKING_RATE_HZ,
+            match a.times {
+                OutputTimes::Input => "the input's",
+                OutputTimes::Working => "the working rate's",
+            }
         );
-        seq = r;
     }
-    let out = skelfix::refine::run(tracker.as_mut(), &seq)?;
     skelfix::io::write(&a.out, &out)?;
     println!(
         "refined {} frames with {} into {}",

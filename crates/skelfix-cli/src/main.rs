@@ -9,6 +9,7 @@ mod methods;
 mod progress;
 mod report;
 mod simulate;
+mod suite;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -51,7 +52,28 @@ enum Command {
     Demo(demo::DemoArgs),
 }
 
+/// A closed stdout (`skelfix inspect rec.csv | head -1`) ends the program as any Unix filter
+/// ends: by SIGPIPE, exit status 141 in the shell, quietly. Rust ignores SIGPIPE by default, so
+/// every `println!` after the reader left would panic instead.
+#[cfg(unix)]
+fn restore_sigpipe() {
+    extern "C" {
+        fn signal(signum: i32, handler: usize) -> usize;
+    }
+    const SIGPIPE: i32 = 13;
+    const SIG_DFL: usize = 0;
+    // SAFETY: `signal` from the C library, called once before any thread starts, with the
+    // default disposition; no handler code of ours runs.
+    unsafe {
+        signal(SIGPIPE, SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn restore_sigpipe() {}
+
 fn main() {
+    restore_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(a) => inspect::inspect(a),

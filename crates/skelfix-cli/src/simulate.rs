@@ -7,6 +7,8 @@ use crate::inspect::InputArgs;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use skelfix::dataset::{self, Split};
+use skelfix::experiment::transfer::{bvh_files, clip_in_camera, gain_recovered};
+use skelfix::experiment::transfer::{TransferConfig, TransferInputs, TransferProgress};
 use skelfix::simulator::calibrate::{calibrate, realism_check};
 use skelfix::simulator::kinect::{place_camera, simulate, Placement, SimConfig};
 use skelfix::skeleton::Sequence;
@@ -67,34 +69,6 @@ pub struct MotionCheckArgs {
     pub clips: PathBuf,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-}
-
-/// Every `.bvh` under `dir`, sorted.
-fn bvh_files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(rd) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("bvh")) {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-/// A clip at 30 Hz in a sensor's camera space, or why not.
-fn clip_in_camera(path: &Path) -> Result<Sequence> {
-    let seq = skelfix::io::read(path, &Default::default())?;
-    let seq = skelfix::skeleton::resample(&seq, &Default::default())?;
-    Ok(place_camera(&seq, &Placement::default())?)
 }
 
 /// Speed (m/s) and jerk (m/s^3) percentiles over the paper's joints.
@@ -315,127 +289,62 @@ pub fn run(a: SimulateArgs) -> Result<()> {
 }
 
 fn transfer(t: TransferArgs) -> Result<()> {
-    use skelfix::dataset::store::{self, Header};
-    use skelfix::simulator::kinect::simulate_on_clock;
-    use skelfix::skeleton::PAPER_JOINTS;
     let ds =
         dataset::load(&t.dataset).with_context(|| format!("loading {}", t.dataset.display()))?;
-    let cfg = load_params(t.params.as_deref())?;
-    let mut infos = Vec::new();
-    let mut pairs = Vec::new();
-    let mut n_sim = 0;
-    for (i, r) in ds.reps.iter().enumerate() {
-        if r.info.split == Split::Test {
-            infos.push(r.info.clone());
-            pairs.push((r.kinect.clone(), r.mocap.clone()));
-            continue;
+    let mut training = crate::demo::training_progress();
+    let r = skelfix::experiment::transfer::transfer(
+        TransferInputs {
+            dataset: &ds,
+            dataset_dir: &t.dataset,
+            clips: t.clips.as_deref(),
+            real_model: t.real_model.as_deref(),
+            out_dir: &t.out,
+            config: TransferConfig {
+                preset: t.preset,
+                seed: t.seed,
+                copies: t.copies,
+                simulator: load_params(t.params.as_deref())?,
+            },
+        },
+        &mut |p| {
+            match p {
+            TransferProgress::SkippedClip { path, error } => {
+                eprintln!("skipping {}: {error}", path.display())
+            }
+            TransferProgress::Simulated(s) => println!(
+                "simulated {} training/validation repetitions and {} clips; the test split stays real",
+                s.simulated_reps, s.clips
+            ),
+            TransferProgress::Training(p) => training(p),
+            TransferProgress::Notice(m) => eprintln!("{m}"),
         }
-        for c in 0..t.copies.max(1) {
-            n_sim += 1;
-            let seed = t.seed.wrapping_add((i * 1000 + c) as u64);
-            let mut k = simulate_on_clock(&r.mocap, &cfg, seed)?;
-            k.joints = r.mocap.joints;
-            let mut info = r.info.clone();
-            info.repetition += 1000 * c as u32;
-            info.id = format!("{}_sim{c}", info.id);
-            infos.push(info);
-            pairs.push((k, r.mocap.clone()));
-        }
-    }
-    let mut n_clips = 0;
-    if let Some(dir) = &t.clips {
-        for (i, f) in bvh_files(dir).iter().enumerate() {
-            let mocap = match clip_in_camera(f) {
-                Ok(s) => s,
-                Err(e) => {
-                    eprintln!("skipping {}: {e:#}", f.display());
-                    continue;
-                }
-            };
-            let kinect = simulate_on_clock(&mocap, &cfg, t.seed.wrapping_add(100_000 + i as u64))?;
-            let mut info = ds.reps[0].info.clone();
-            info.id = format!("clip{i:03}");
-            info.exercise = 100 + i as u32;
-            info.subject = 100 + i as u32;
-            info.repetition = 1;
-            info.split = Split::Train;
-            info.n_frames = mocap.len();
-            infos.push(info);
-            pairs.push((kinect, mocap));
-            n_clips += 1;
-        }
-    }
-    let ds_dir = t.out.join("dataset");
-    std::fs::create_dir_all(&ds_dir)?;
-    let header = Header {
-        format_version: store::FORMAT_VERSION,
-        joints: PAPER_JOINTS.to_vec(),
-        frame_rate_hz: 30.0,
-        reps: infos,
-        config: serde_json::json!({"simulated_from": t.dataset.display().to_string()}),
-    };
-    store::write(&ds_dir, &header, &pairs)?;
-    println!(
-        "simulated {n_sim} training/validation repetitions and {n_clips} clips; the test split stays real"
-    );
-    let model_dir = t.out.join("model");
-    crate::train::run(crate::train::TrainArgs::preset(
-        ds_dir.clone(),
-        model_dir.clone(),
-        t.preset,
-    ))?;
-    let sim_ds = dataset::load(&ds_dir)?;
-    let methods = ["kinect", "pdrnn", "kf", "sknnkf"];
-    let eval =
-        |model_path: &Path, d: &skelfix::dataset::PairedDataset| -> Result<Vec<(f64, f64)>> {
-            let model = skelfix::refine::drnn::Model::load(model_path)?;
-            let fd = crate::eval::fusion_data(model_path, &model, Some(d))?;
-            let r = skelfix::experiment::evaluate(
-                d,
-                &model,
-                Some(&fd),
-                &methods,
-                Split::Test,
-                &Default::default(),
-                &mut |_, _, _| {},
-            )?;
-            Ok(r.methods
-                .iter()
-                .map(|m| (m.metrics.ape_m, m.metrics.aje_m_per_frame3))
-                .collect())
-        };
-    let sim = eval(&model_dir, &sim_ds)?;
-    let real = match &t.real_model {
-        Some(m) => Some(eval(m, &ds)?),
-        None => None,
-    };
+        },
+    )?;
+    let has_real = r.rows.iter().any(|row| row.real_ape_m.is_some());
     println!(
         "real test subjects' Kinect; trained on simulated pairs{}",
-        if real.is_some() {
-            " vs on real pairs"
-        } else {
-            ""
-        }
+        if has_real { " vs on real pairs" } else { "" }
     );
     println!("| method | APE mm (sim-trained) | AJE (sim-trained) | APE mm (real-trained) | AJE (real-trained) | APE gain recovered | AJE gain recovered |");
     println!("|---|---|---|---|---|---|---|");
-    let (k_ape, k_aje) = sim[0];
-    for (i, m) in methods.iter().enumerate() {
-        let (sa, sj) = sim[i];
-        let (ra, rj) = real.as_ref().map_or((f64::NAN, f64::NAN), |r| r[i]);
-        let share = |k: f64, s: f64, r: f64| {
-            if (k - r).abs() > 1e-9 && r.is_finite() {
-                format!("{:.0}%", 100.0 * (k - s) / (k - r))
-            } else {
-                "–".into()
-            }
-        };
+    let kinect = &r.rows[0];
+    let share = |k: f64, s: f64, real: Option<f64>| {
+        gain_recovered(k, s, real).map_or("–".into(), |v| format!("{v:.0}%"))
+    };
+    for row in &r.rows {
         println!(
-            "| {m} | {:.1} | {sj:.5} | {:.1} | {rj:.5} | {} | {} |",
-            sa * 1000.0,
-            ra * 1000.0,
-            share(k_ape, sa, ra),
-            share(k_aje, sj, rj)
+            "| {} | {:.1} | {:.5} | {:.1} | {:.5} | {} | {} |",
+            row.method,
+            row.sim_ape_m * 1000.0,
+            row.sim_aje_m_per_frame3,
+            row.real_ape_m.unwrap_or(f64::NAN) * 1000.0,
+            row.real_aje_m_per_frame3.unwrap_or(f64::NAN),
+            share(kinect.sim_ape_m, row.sim_ape_m, row.real_ape_m),
+            share(
+                kinect.sim_aje_m_per_frame3,
+                row.sim_aje_m_per_frame3,
+                row.real_aje_m_per_frame3
+            )
         );
     }
     Ok(())

@@ -40,9 +40,9 @@ pub struct TrainArgs {
     /// Stop each network after this many seconds.
     #[arg(long)]
     pub max_seconds: Option<f64>,
-    /// Gradient threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    /// Gradient threads (0 = all cores; default: the preset's, all cores except for `shipped`).
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Seed of the initialisation (and minibatch order).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -54,31 +54,13 @@ pub struct TrainArgs {
     pub root: Option<RootEncoding>,
 }
 
-impl TrainArgs {
-    /// `preset` with none of its settings overridden (what the demo and the transfer check
-    /// run).
-    pub fn preset(dataset: PathBuf, model: PathBuf, preset: Preset) -> Self {
-        TrainArgs {
-            dataset,
-            model,
-            preset,
-            only: None,
-            optimizer: None,
-            iterations: None,
-            max_seconds: None,
-            threads: 0,
-            seed: None,
-            augment: None,
-            root: None,
-        }
-    }
-}
-
 pub fn run(a: TrainArgs) -> Result<()> {
     let ds = dataset::load(&a.dataset)
         .with_context(|| format!("loading the dataset {}", a.dataset.display()))?;
     let mut cfg = TrainConfig::preset(a.preset);
-    cfg.threads = a.threads;
+    if let Some(t) = a.threads {
+        cfg.threads = t;
+    }
     if let Some(n) = a.augment {
         cfg.augment.copies = n;
     }

@@ -136,25 +136,108 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope.csv"));
 }
 
-/// A classic filter needs no model: `refine --method holt-gesture` smooths a recording, keeps
-/// its frames and joints, and a tracker without `--model` is a clear error.
+/// A jittery 25-joint recording at 30 Hz: a standing body whose arms swing, 1 cm noise.
+fn body_fixture(frames: usize) -> String {
+    use skelfix::skeleton::{Frame, JointId, Sequence, TrackingState};
+    use skelfix::Vec3;
+    let mut seq = Sequence::new(skelfix::skeleton::JointMask::ALL, Default::default());
+    let mut rng = skelfix::rng::Rng::new(4);
+    // Rough standing pose (m, camera space, 2.5 m away).
+    let base = |j: JointId| -> Vec3 {
+        let (x, y) = match j {
+            JointId::SpineBase => (0.0, -0.3),
+            JointId::SpineMid => (0.0, 0.0),
+            JointId::SpineShoulder => (0.0, 0.25),
+            JointId::Neck => (0.0, 0.32),
+            JointId::Head => (0.0, 0.45),
+            JointId::ShoulderLeft => (-0.18, 0.22),
+            JointId::ElbowLeft => (-0.22, -0.05),
+            JointId::WristLeft => (-0.24, -0.28),
+            JointId::HandLeft => (-0.25, -0.35),
+            JointId::HandTipLeft => (-0.25, -0.42),
+            JointId::ThumbLeft => (-0.22, -0.38),
+            JointId::ShoulderRight => (0.18, 0.22),
+            JointId::ElbowRight => (0.22, -0.05),
+            JointId::WristRight => (0.24, -0.28),
+            JointId::HandRight => (0.25, -0.35),
+            JointId::HandTipRight => (0.25, -0.42),
+            JointId::ThumbRight => (0.22, -0.38),
+            JointId::HipLeft => (-0.09, -0.33),
+            JointId::KneeLeft => (-0.1, -0.75),
+            JointId::AnkleLeft => (-0.1, -1.15),
+            JointId::FootLeft => (-0.1, -1.2),
+            JointId::HipRight => (0.09, -0.33),
+            JointId::KneeRight => (0.1, -0.75),
+            JointId::AnkleRight => (0.1, -1.15),
+            JointId::FootRight => (0.1, -1.2),
+        };
+        Vec3::new(x, y, 2.5)
+    };
+    for t in 0..frames {
+        let mut f = Frame::at(t as f64 / 30.0);
+        let swing = 0.15 * (t as f64 * 0.15).sin();
+        for j in JointId::ALL {
+            let arm = matches!(
+                j,
+                JointId::WristLeft | JointId::HandLeft | JointId::WristRight | JointId::HandRight
+            );
+            let p = base(j)
+                + Vec3::new(0.0, 0.0, if arm { swing } else { 0.0 })
+                + Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.01;
+            f.set(j, p, TrackingState::Tracked);
+        }
+        seq.frames.push(f);
+    }
+    let dir = tmp("body-fixture");
+    let path = dir.join("body.csv");
+    skelfix::io::csv::write(&path, &seq).unwrap();
+    std::fs::read_to_string(&path).unwrap()
+}
+
+/// Without `--model` the shipped model refines: the default method and `--method kf` run on a
+/// fresh clone, change the recording (not a pass-through), keep its frames and joints and
+/// lower its jitter; a classic filter needs no model; a soft-KNN tracker, which needs the
+/// fusion data the shipped model lacks, is a clear error.
 #[test]
-fn refine_with_a_baseline_needs_no_model() {
+fn refine_runs_on_the_shipped_model_and_changes_the_recording() {
     let dir = tmp("refine");
     let (csv, out) = (dir.join("in.csv"), dir.join("out.csv"));
-    std::fs::write(&csv, csv_fixture()).unwrap();
-    let o = bin()
-        .args(["refine", "--method", "holt-gesture"])
-        .arg(&csv)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let a = skelfix::io::csv::read(&csv).unwrap();
-    let b = skelfix::io::csv::read(&out).unwrap();
-    assert_eq!(a.len(), b.len());
-    assert_eq!(a.joints, b.joints);
+    std::fs::write(&csv, body_fixture(150)).unwrap();
+    let input = skelfix::io::csv::read(&csv).unwrap();
+    let jitter = |s: &skelfix::Sequence| {
+        let j = skelfix::metrics::jerk_norms_per_frame3(s);
+        let mut v: Vec<f64> = j.into_iter().filter(|x| x.is_finite()).collect();
+        skelfix::math::median(&mut v).unwrap()
+    };
+    for method in [None, Some("kf"), Some("holt-gesture")] {
+        let mut cmd = bin();
+        cmd.arg("refine");
+        if let Some(m) = method {
+            cmd.args(["--method", m]);
+        }
+        let o = cmd.arg(&csv).arg("-o").arg(&out).output().unwrap();
+        assert!(
+            o.status.success(),
+            "{method:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let b = skelfix::io::csv::read(&out).unwrap();
+        assert_eq!(input.len(), b.len(), "{method:?}");
+        assert_eq!(input.joints, b.joints, "{method:?}");
+        let moved = input
+            .frames
+            .iter()
+            .zip(&b.frames)
+            .map(|(x, y)| (x.positions[1] - y.positions[1]).norm())
+            .fold(0.0, f64::max);
+        assert!(moved > 1e-4, "{method:?}: output equals the input");
+        assert!(
+            jitter(&b) < jitter(&input),
+            "{method:?}: {} vs {}",
+            jitter(&b),
+            jitter(&input)
+        );
+    }
     let o = bin()
         .args(["refine", "--method", "sknnkf"])
         .arg(&csv)
@@ -164,6 +247,31 @@ fn refine_with_a_baseline_needs_no_model() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--model"));
+}
+
+/// A reader that leaves (`skelfix methods | head -1`) ends the program quietly: SIGPIPE or
+/// success, never a panic.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    let mut child = bin()
+        .args(["methods", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        assert!(
+            o.status.success() || o.status.signal() == Some(13),
+            "{:?}",
+            o.status
+        );
+    }
 }
 
 /// The fresh-machine path, end to end and offline: `demo --quick` generates motion, simulates

@@ -15,60 +15,26 @@ fn main() -> skelfix::Result<()> {
     let model = Model::load(std::path::Path::new(&args[2]))?;
     let safe =
         || BaselineConfig::new(&kalman::CV_FAMILY, &KalmanCvParams::default()).build("kalman-cv");
-    use skelfix::refine::guarded::JerkReference::Safe;
     let variants: Vec<(&str, GuardConfig)> = vec![
+        ("default", GuardConfig::default()),
         (
-            "raw ref",
+            "rmax 1.5",
             GuardConfig {
-                jerk_reference: skelfix::refine::guarded::JerkReference::Raw,
+                jerk_ratio_max: 1.5,
                 ..Default::default()
             },
         ),
         (
-            "safe ref",
+            "rmax 1.25",
             GuardConfig {
-                jerk_reference: Safe,
+                jerk_ratio_max: 1.25,
                 ..Default::default()
             },
         ),
         (
-            "safe tol.03",
+            "no gate",
             GuardConfig {
-                jerk_reference: Safe,
-                bone_tolerance: 0.03,
-                ..Default::default()
-            },
-        ),
-        (
-            "safe tol.02",
-            GuardConfig {
-                jerk_reference: Safe,
-                bone_tolerance: 0.02,
-                ..Default::default()
-            },
-        ),
-        (
-            "safe r3",
-            GuardConfig {
-                jerk_reference: Safe,
-                jerk_ratio_max: 3.0,
-                ..Default::default()
-            },
-        ),
-        (
-            "safe r3 t.03",
-            GuardConfig {
-                jerk_reference: Safe,
-                jerk_ratio_max: 3.0,
-                bone_tolerance: 0.03,
-                ..Default::default()
-            },
-        ),
-        (
-            "safe nobones",
-            GuardConfig {
-                jerk_reference: Safe,
-                fix_bone_lengths: false,
+                gate: false,
                 ..Default::default()
             },
         ),

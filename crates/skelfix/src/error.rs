@@ -57,7 +57,50 @@ pub enum Error {
     /// A model directory has no fusion data and no dataset was given to fit it on.
     #[error("{}: the model has no fusion data: give --dataset (the paired dataset it was trained on) once to fit it", model_dir.display())]
     NoFusionData { model_dir: PathBuf },
-    /// Data are inconsistent (too short, no overlap, a non-finite value in a frame, ...).
+    /// A frame of a sequence holds what no consumer can use: a non-finite or non-increasing
+    /// time, a non-finite position (`joint` names the joint when one is at fault).
+    #[error("frame {frame}{}: {message}", joint.map(|j| format!(", joint {j}")).unwrap_or_default())]
+    Sequence {
+        frame: usize,
+        joint: Option<&'static str>,
+        message: String,
+    },
+    /// A trained model does not fit its use: a network or the Kalman parameters missing, a
+    /// parameter count its shape disagrees with, another dataset than the one it was trained
+    /// on, fusion data of the wrong size.
+    #[error("{message}")]
+    Model { message: String },
+    /// Training or fitting on a dataset found too little usable data (no complete windows,
+    /// too few complete mocap frames in a split).
+    #[error("{message}")]
+    Training { message: String },
+    /// Something the library wrote could not be serialised (JSON); `what` names it.
+    #[error("serialising {what}: {error}")]
+    Serialise { what: String, error: String },
+    /// An input that must hold something holds nothing: `context` is the step, `what` the
+    /// missing thing ("soft-KNN: no training poses").
+    #[error("{context}: no {what}")]
+    Empty { context: &'static str, what: String },
+    /// An input is shorter than a step needs ("too few Kinect frames overlapping the Vicon
+    /// take: 4, need at least 10").
+    #[error("too few {what}: {got}, need at least {needed}")]
+    TooFew {
+        what: String,
+        got: usize,
+        needed: usize,
+    },
+    /// Inputs a computation cannot use though each is well-formed: sizes that must agree and
+    /// do not, points that all coincide, weights that sum to zero.
+    #[error("{context}: {message}")]
+    Degenerate {
+        context: &'static str,
+        message: String,
+    },
+    /// A worker thread panicked; `task` says what the threads were doing.
+    #[error("a worker thread panicked while {task}")]
+    WorkerPanicked { task: &'static str },
+    /// Data are inconsistent in a way none of the variants above describes (kept for callers
+    /// not yet moved to a specific variant); the message names the value and where.
     #[error("{0}")]
     Data(String),
 }
@@ -83,6 +126,29 @@ impl Error {
         Error::Format {
             path: path.to_path_buf(),
             message: message.into(),
+        }
+    }
+    pub(crate) fn serialise(what: impl Into<String>, error: impl std::fmt::Display) -> Self {
+        Error::Serialise {
+            what: what.into(),
+            error: error.to_string(),
+        }
+    }
+    pub(crate) fn model(message: impl Into<String>) -> Self {
+        Error::Model {
+            message: message.into(),
+        }
+    }
+    pub(crate) fn training(message: impl Into<String>) -> Self {
+        Error::Training {
+            message: message.into(),
+        }
+    }
+    pub(crate) fn too_few(what: impl Into<String>, got: usize, needed: usize) -> Self {
+        Error::TooFew {
+            what: what.into(),
+            got,
+            needed,
         }
     }
     pub(crate) fn config(

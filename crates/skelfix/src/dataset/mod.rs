@@ -1,5 +1,6 @@
 //! Paired Kinect/mocap datasets: the builder for UI-PRMD and the on-disk format.
 
+pub mod mix;
 pub mod store;
 pub mod ui_prmd;
 mod ui_prmd_align;

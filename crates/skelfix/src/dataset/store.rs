@@ -137,8 +137,8 @@ fn put_joints(out: &mut Vec<u8>, f: &Frame, joints: &[JointId]) {
 /// Writes `dir/pairs.skp`; returns the fingerprint.
 pub fn write(dir: &Path, header: &Header, reps: &[(Sequence, Sequence)]) -> Result<String> {
     let path = dir.join(PAIRS_FILE);
-    let header_json =
-        serde_json::to_vec(header).map_err(|e| Error::Data(format!("header: {e}")))?;
+    let header_json = serde_json::to_vec(header)
+        .map_err(|e| Error::serialise(format!("{} header", path.display()), e))?;
     let mut out = Vec::new();
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -146,10 +146,16 @@ pub fn write(dir: &Path, header: &Header, reps: &[(Sequence, Sequence)]) -> Resu
     out.extend_from_slice(&header_json);
     for ((k, m), info) in reps.iter().zip(&header.reps) {
         if k.len() != info.n_frames || m.len() != info.n_frames {
-            return Err(Error::Data(format!(
-                "rep {}: frame counts disagree",
-                info.id
-            )));
+            return Err(Error::Degenerate {
+                context: "pairs file",
+                message: format!(
+                    "rep {}: {} Kinect and {} mocap frames, the header says {}",
+                    info.id,
+                    k.len(),
+                    m.len(),
+                    info.n_frames
+                ),
+            });
         }
         for (fk, fm) in k.frames.iter().zip(&m.frames) {
             out.extend_from_slice(&fk.time.to_le_bytes());

@@ -355,7 +355,10 @@ pub fn build(
         all.retain(|(m, _, _)| cfg.exercises.contains(m));
     }
     if all.is_empty() {
-        return Err(Error::Data(format!("{}: no UI-PRMD repetitions found (expected kinect/positions/mMM_sSS_eEE_positions.txt.gz)", dir.display())));
+        return Err(Error::format(
+            dir,
+            "no UI-PRMD repetitions found (expected kinect/positions/mMM_sSS_eEE_positions.txt.gz)",
+        ));
     }
     let both = all
         .iter()
@@ -388,9 +391,9 @@ pub fn build(
             });
         }
     });
-    let mut results = results
-        .into_inner()
-        .map_err(|_| Error::Data("a worker thread panicked".into()))?;
+    let mut results = results.into_inner().map_err(|_| Error::WorkerPanicked {
+        task: "pairing UI-PRMD recordings",
+    })?;
     results.sort_by_key(|(i, _)| *i);
     let mut kept = Vec::new();
     let mut excluded = Vec::new();
@@ -448,7 +451,8 @@ pub fn build(
         config: cfg.clone(),
     };
     let rp = out.join("report.json");
-    let text = serde_json::to_string_pretty(&report).map_err(|e| Error::Data(e.to_string()))?;
+    let text = serde_json::to_string_pretty(&report)
+        .map_err(|e| Error::serialise(rp.display().to_string(), e))?;
     std::fs::write(&rp, text).map_err(|e| Error::io(&rp, e))?;
     Ok(report)
 }

@@ -125,7 +125,12 @@ pub(super) fn pair_rep(
 ) -> Result<(Sequence, Sequence)> {
     let (v0, v1) = match (v.frames.first(), v.frames.last()) {
         (Some(a), Some(b)) => (a.time, b.time),
-        _ => return Err(Error::Data("empty Vicon take".into())),
+        _ => {
+            return Err(Error::Empty {
+                context: "pairing",
+                what: "Vicon frames (the take is empty)".into(),
+            })
+        }
     };
     let keep: Vec<usize> = (0..k.len())
         .filter(|&i| {
@@ -134,10 +139,11 @@ pub(super) fn pair_rep(
         })
         .collect();
     if keep.len() < 10 {
-        return Err(Error::Data(format!(
-            "only {} Kinect frames overlap the Vicon take",
-            keep.len()
-        )));
+        return Err(Error::too_few(
+            "Kinect frames overlapping the Vicon take",
+            keep.len(),
+            10,
+        ));
     }
     let times: Vec<f64> = keep.iter().map(|&i| map.apply(k.frames[i].time)).collect();
     let opts = ResampleOptions {

@@ -2,6 +2,7 @@
 //! with per-exercise breakdowns and the frames where raw Kinect is worst.
 
 pub mod suite;
+pub mod transfer;
 
 use crate::dataset::{PairedDataset, Split};
 use crate::metrics::accuracy::{frame_errors, Accumulator, Metrics};
@@ -46,6 +47,9 @@ pub struct ExerciseResult {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {
+    /// The method `refine` runs when none is named ([`methods::DEFAULT_METHOD`]).
+    #[serde(default)]
+    pub default_method: String,
     pub split: String,
     pub dataset_fingerprint: String,
     pub methods: Vec<MethodResult>,
@@ -123,6 +127,7 @@ pub fn evaluate(
         });
     }
     Ok(EvalReport {
+        default_method: methods::DEFAULT_METHOD.to_string(),
         split: split.name().to_string(),
         dataset_fingerprint: ds.fingerprint.clone(),
         methods: out,

@@ -82,7 +82,7 @@ pub struct GuardConfig {
 impl Default for GuardConfig {
     fn default() -> Self {
         GuardConfig {
-            jerk_ratio_max: 2.0,
+            jerk_ratio_max: 1.5,
             jerk_reference: JerkReference::Safe,
             jerk_floor_m_per_frame3: 2e-4,
             max_correction_m: 0.12,
@@ -482,7 +482,11 @@ mod tests {
             let z = s.step(f).unwrap();
             // One second of warm-up, then the confidence decays with a 0.5 s time constant.
             if t > 90 {
-                assert!(g.body_confidence() < 0.05, "frame {t}: {}", g.body_confidence());
+                assert!(
+                    g.body_confidence() < 0.05,
+                    "frame {t}: {}",
+                    g.body_confidence()
+                );
                 assert!(g.confidence(JointId::ElbowLeft) < 0.05, "frame {t}");
                 worst = worst.max((p.position(JointId::Neck) - z.position(JointId::Neck)).norm());
                 lengths.push(
@@ -494,7 +498,10 @@ mod tests {
         let mean = lengths.iter().sum::<f64>() / lengths.len() as f64;
         let spread = lengths.iter().map(|l| (l - mean).abs()).fold(0.0, f64::max);
         // Within the tolerance around the running mean (which itself moves a little).
-        assert!(spread < (2.0 * tol + 1e-3) * mean, "bone length moves by {spread} m");
+        assert!(
+            spread < (2.0 * tol + 1e-3) * mean,
+            "bone length moves by {spread} m"
+        );
     }
 
     #[test]

@@ -226,7 +226,7 @@ pub static METHODS: &[Method] = &[
 ];
 
 /// The method `refine` runs when none is named.
-pub const DEFAULT_METHOD: &str = "sknnkf";
+pub const DEFAULT_METHOD: &str = "kf-guarded";
 
 /// Evaluations a tuned baseline's search may spend on the validation split.
 pub const TUNING_EVALUATIONS: usize = 150;

@@ -54,6 +54,50 @@ pub fn at_working_rate(seq: &Sequence) -> Result<Option<Sequence>> {
     }
 }
 
+/// Which frame times a refined recording is written at.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum OutputTimes {
+    /// The input's own frame times: the same frames come out as went in (a recording that was
+    /// resampled to the working rate is sampled back at its own times, which looks up to
+    /// three working frames, 0.1 s, ahead).
+    #[default]
+    Input,
+    /// The working rate's regular clock ([`WORKING_RATE_HZ`]).
+    Working,
+}
+
+/// Offline refinement of a whole recording at any rate: brought to the working rate when it is
+/// not at it ([`at_working_rate`]), run through `r` from a reset state, and written at the
+/// frame times `times` asks for. Returns the refined recording and whether it was resampled.
+pub fn refine_recording(
+    r: &mut dyn Refiner,
+    seq: &Sequence,
+    times: OutputTimes,
+) -> Result<(Sequence, bool)> {
+    let Some(working) = at_working_rate(seq)? else {
+        return Ok((run(r, seq)?, false));
+    };
+    let out = run(r, &working)?;
+    Ok(match times {
+        OutputTimes::Working => (out, true),
+        OutputTimes::Input => {
+            let t: Vec<f64> = seq.frames.iter().map(|f| f.time).collect();
+            let mut back = crate::skeleton::sample_at(&out, &t, &Default::default())?;
+            // A joint the input lacked in a frame stays lacking there.
+            for (b, f) in back.frames.iter_mut().zip(&seq.frames) {
+                for j in crate::JointId::ALL {
+                    if !f.state(j).has_position() {
+                        b.clear(j);
+                    }
+                }
+            }
+            (back, true)
+        }
+    })
+}
+
 /// Raw input, unchanged (the `kinect` baseline of every table).
 #[derive(Clone, Debug, Default)]
 pub struct PassThrough;

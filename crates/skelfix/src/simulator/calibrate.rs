@@ -61,7 +61,10 @@ fn centred(series: &[Option<Vec3>]) -> Vec<Option<Vec3>> {
 /// show (occlusion, swaps, jumps, drops) keep `base`'s values.
 pub fn calibrate(reps: &[&PairedRep], base: &SimConfig) -> Result<SimConfig> {
     if reps.is_empty() {
-        return Err(Error::Data("calibration needs paired repetitions".into()));
+        return Err(Error::Empty {
+            context: "calibration",
+            what: "paired repetitions".into(),
+        });
     }
     let mut cfg = base.clone();
     // Pass 1: offsets in the body frame: overall, and each repetition's mean (for the spread).

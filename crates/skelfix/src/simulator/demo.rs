@@ -94,12 +94,17 @@ pub fn write_synthetic(dir: &Path, cfg: &SyntheticConfig) -> Result<(String, usi
         }
     }
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, e))?;
+    // The marker the report reads to say the data are synthetic, not a real recording.
+    let mut config = serde_json::to_value(cfg).unwrap_or_default();
+    if let Some(c) = config.as_object_mut() {
+        c.insert("source".into(), "synthetic".into());
+    }
     let header = Header {
         format_version: store::FORMAT_VERSION,
         joints: PAPER_JOINTS.to_vec(),
         frame_rate_hz: RATE,
         reps: infos,
-        config: serde_json::to_value(cfg).unwrap_or_default(),
+        config,
     };
     let frames = pairs.iter().map(|p| p.0.len()).sum();
     let fingerprint = store::write(dir, &header, &pairs)?;

@@ -160,9 +160,15 @@ fn roots(seq: &Sequence) -> Result<Vec<Vec3>> {
                 .or_else(|| f.get(JointId::SpineMid))
         })
         .collect();
-    let first = own.iter().flatten().next().copied().ok_or_else(|| {
-        Error::Data("scaling the body needs SpineBase or SpineMid in some frame".into())
-    })?;
+    let first = own
+        .iter()
+        .flatten()
+        .next()
+        .copied()
+        .ok_or_else(|| Error::Empty {
+            context: "scaling the body",
+            what: "frame with SpineBase or SpineMid".into(),
+        })?;
     let mut last = first;
     Ok(own
         .iter()
@@ -248,10 +254,11 @@ pub fn simulate_pair(
     setting.validate()?;
     let keep_every = setting.decimation()?;
     if mocap_world.len() < 2 {
-        return Err(Error::Data(format!(
-            "a domain simulation needs at least 2 mocap frames, got {}",
-            mocap_world.len()
-        )));
+        return Err(Error::too_few(
+            "mocap frames for a domain simulation",
+            mocap_world.len(),
+            2,
+        ));
     }
     let mut world = match mocap_world.rate() {
         Some(r) if (r - TRUTH_RATE_HZ).abs() <= 0.05 * TRUTH_RATE_HZ => mocap_world.clone(),
@@ -277,11 +284,11 @@ pub fn simulate_pair(
     kinect.source.format = "skelfix-simulated-kinect".into();
     kinect.frames = stream.into_iter().step_by(keep_every).flatten().collect();
     if kinect.len() < 2 {
-        return Err(Error::Data(format!(
-            "the simulated stream kept {} frame(s) of {}",
+        return Err(Error::too_few(
+            format!("frames kept in the simulated stream (of {})", truth.len()),
             kinect.len(),
-            truth.len()
-        )));
+            2,
+        ));
     }
     Ok((kinect, truth))
 }

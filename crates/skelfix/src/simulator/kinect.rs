@@ -335,7 +335,10 @@ pub fn simulate_on_clock(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result
     out.source.format = "skelfix-simulated-kinect".into();
     let kept: Vec<usize> = (0..frames.len()).filter(|i| frames[*i].is_some()).collect();
     if kept.is_empty() {
-        return Err(Error::Data("simulation dropped every frame".into()));
+        return Err(Error::Empty {
+            context: "simulation",
+            what: "frame kept (it dropped every frame)".into(),
+        });
     }
     for (i, f) in frames.iter().enumerate() {
         let frame = match f {

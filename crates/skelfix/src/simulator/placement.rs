@@ -45,9 +45,10 @@ pub fn place_camera(world: &Sequence, p: &Placement) -> Result<Sequence> {
         }
     }
     if n == 0.0 {
-        return Err(Error::Data(
-            "placing the sensor needs SpineBase or SpineMid in some frame".into(),
-        ));
+        return Err(Error::Empty {
+            context: "placing the sensor",
+            what: "frame with SpineBase or SpineMid".into(),
+        });
     }
     centre = centre * (1.0 / n);
     let facing = world

@@ -49,22 +49,21 @@ pub fn fit_rigid(
     with_scale: bool,
 ) -> Result<RigidTransform> {
     if src.len() != dst.len() {
-        return Err(Error::Data(format!(
-            "rigid fit: {} source points but {} targets",
-            src.len(),
-            dst.len()
-        )));
+        return Err(Error::Degenerate {
+            context: "rigid fit",
+            message: format!("{} source points but {} targets", src.len(), dst.len()),
+        });
     }
     if src.len() < 3 {
-        return Err(Error::Data(format!(
-            "rigid fit needs >= 3 point pairs, got {}",
-            src.len()
-        )));
+        return Err(Error::too_few("point pairs for a rigid fit", src.len(), 3));
     }
     let w = |i: usize| weights.map_or(1.0, |w| w[i]);
     let wsum: f64 = (0..src.len()).map(w).sum();
     if wsum.is_nan() || wsum <= 0.0 {
-        return Err(Error::Data("rigid fit: weights sum to zero".into()));
+        return Err(Error::Degenerate {
+            context: "rigid fit",
+            message: "weights sum to zero".into(),
+        });
     }
     let mut ca = Vec3::ZERO;
     let mut cb = Vec3::ZERO;
@@ -89,7 +88,10 @@ pub fn fit_rigid(
         var_a += w(i) * a.dot(a);
     }
     if var_a < 1e-18 {
-        return Err(Error::Data("rigid fit: source points all coincide".into()));
+        return Err(Error::Degenerate {
+            context: "rigid fit",
+            message: "source points all coincide".into(),
+        });
     }
     let [[sxx, sxy, sxz], [syx, syy, syz], [szx, szy, szz]] = s;
     let n = [

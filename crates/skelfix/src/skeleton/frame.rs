@@ -176,22 +176,27 @@ impl Sequence {
         let mut prev = f64::NEG_INFINITY;
         for (i, f) in self.frames.iter().enumerate() {
             if !f.time.is_finite() {
-                return Err(crate::Error::Data(format!("frame {i}: time is {}", f.time)));
+                return Err(crate::Error::Sequence {
+                    frame: i,
+                    joint: None,
+                    message: format!("time is {}", f.time),
+                });
             }
             if f.time <= prev {
-                return Err(crate::Error::Data(format!(
-                    "frame {i}: time {} s does not increase (previous {} s)",
-                    f.time, prev
-                )));
+                return Err(crate::Error::Sequence {
+                    frame: i,
+                    joint: None,
+                    message: format!("time {} s does not increase (previous {} s)", f.time, prev),
+                });
             }
             prev = f.time;
             for j in JointId::ALL {
                 if f.states[j.index()].has_position() && !f.positions[j.index()].is_finite() {
-                    return Err(crate::Error::Data(format!(
-                        "frame {i}, joint {}: position {:?} is not finite",
-                        j.name(),
-                        f.positions[j.index()]
-                    )));
+                    return Err(crate::Error::Sequence {
+                        frame: i,
+                        joint: Some(j.name()),
+                        message: format!("position {:?} is not finite", f.positions[j.index()]),
+                    });
                 }
             }
         }

@@ -130,6 +130,10 @@ pub enum Preset {
     Paper,
     /// Minibatch Adam for a few epochs (minutes).
     Fast,
+    /// `fast` with the gradient split over exactly 2 threads whatever the machine, so the same
+    /// data and seeds give the same weights bit for bit: the recipe of the model shipped in
+    /// `crates/skelfix/models/default` (its MODEL_CARD.md gives the commands).
+    Shipped,
 }
 
 impl Preset {
@@ -137,6 +141,7 @@ impl Preset {
         match self {
             Preset::Paper => "paper",
             Preset::Fast => "fast",
+            Preset::Shipped => "shipped",
         }
     }
 }
@@ -184,7 +189,7 @@ impl TrainConfig {
         };
         let (p_opt, v_opt, validate_every, patience) = match preset {
             Preset::Paper => (lbfgs(200), lbfgs(100), 5, 6),
-            Preset::Fast => (adam(6, 128), adam(3, 128), 1, 3),
+            Preset::Fast | Preset::Shipped => (adam(6, 128), adam(3, 128), 1, 3),
         };
         let budget = |s: f64| (preset == Preset::Paper).then_some(s);
         let mk = |window, optimizer, seed, max_seconds| NetTrainConfig {
@@ -203,7 +208,8 @@ impl TrainConfig {
             vdrnn: mk(20, v_opt.clone(), 2, budget(1500.0)),
             vdrnnplus: mk(20, v_opt, 3, budget(1500.0)),
             augment: AugmentConfig::default(),
-            threads: 0,
+            // The loss is summed per thread's share: a fixed count makes it machine-independent.
+            threads: if preset == Preset::Shipped { 2 } else { 0 },
             chunk: 1024,
         }
     }
@@ -297,7 +303,7 @@ pub fn train_net(
     let tset = WindowSet::build(train, cfg.window, &in_norm, &out_norm);
     let vset = WindowSet::build(valid, cfg.window, &in_norm, &out_norm);
     if tset.n_windows() == 0 {
-        return Err(Error::Data(format!(
+        return Err(Error::training(format!(
             "{name}: no training windows of {} frames with complete targets",
             cfg.window
         )));
@@ -459,7 +465,7 @@ pub fn train(
         kalman: None,
     });
     if model.dataset_fingerprint != ds.fingerprint {
-        return Err(Error::Data(format!(
+        return Err(Error::model(format!(
             "the existing model was trained on dataset {}, this one is {}: train all networks afresh",
             model.dataset_fingerprint, ds.fingerprint
         )));

@@ -129,7 +129,7 @@ impl TrainedNet {
     pub fn layout(&self) -> Result<Layout> {
         let l = self.config.layout()?;
         if l.n_params != self.params.len() {
-            return Err(Error::Data(format!(
+            return Err(Error::model(format!(
                 "network has {} parameters, its shape needs {}",
                 self.params.len(),
                 l.n_params
@@ -159,7 +159,7 @@ pub fn write_safetensors(path: &Path, tensors: &[(&str, &[f32])]) -> Result<Vec<
         sums.push(format!("{:016x}", fnv1a64(&bytes)));
     }
     let h = serde_json::to_vec(&serde_json::Value::Object(header))
-        .map_err(|e| Error::Data(e.to_string()))?;
+        .map_err(|e| Error::serialise(format!("{} header", path.display()), e))?;
     let mut file = Vec::with_capacity(8 + h.len() + data.len());
     file.extend_from_slice(&(h.len() as u64).to_le_bytes());
     file.extend_from_slice(&h);
@@ -339,7 +339,8 @@ impl Model {
             kalman: self.kalman.clone(),
         };
         let mp = dir.join(MODEL_FILE);
-        let text = serde_json::to_string_pretty(&mf).map_err(|e| Error::Data(e.to_string()))?;
+        let text = serde_json::to_string_pretty(&mf)
+            .map_err(|e| Error::serialise(mp.display().to_string(), e))?;
         std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))
     }
 
@@ -423,7 +424,7 @@ impl Model {
 
     pub fn network(&self, name: &str) -> Result<&TrainedNet> {
         self.networks.get(name).ok_or_else(|| {
-            Error::Data(format!(
+            Error::model(format!(
                 "the model has no {name:?} network (it has {:?}); train it with `skelfix train --only {name}`",
                 self.networks.keys().collect::<Vec<_>>()
             ))

@@ -65,7 +65,7 @@ impl Sources {
         let p = model.network("pdrnn")?;
         let v = model.network("vdrnn")?;
         let kalman = model.kalman.clone().ok_or_else(|| {
-            Error::Data("the model has no Kalman parameters: train all networks first".into())
+            Error::model("the model has no Kalman parameters: train all networks first")
         })?;
         Ok(Sources {
             nets: VdrnnRefiner::new(p, v)?,
@@ -155,8 +155,8 @@ impl FusionData {
             }
         }
         if tg.is_empty() {
-            return Err(Error::Data(
-                "fusion: the training split has no complete mocap frames".into(),
+            return Err(Error::training(
+                "fusion: the training split has no complete mocap frames",
             ));
         }
         let (mut g_v, mut g_raw, mut g_plus) = (Moments::new(), Moments::new(), Moments::new());
@@ -189,14 +189,14 @@ impl FusionData {
             }
         }
         if g_v.n < 2.0 {
-            return Err(Error::Data(
-                "fusion: the validation split has too few complete mocap frames".into(),
+            return Err(Error::training(
+                "fusion: the validation split has too few complete mocap frames",
             ));
         }
         let kalman = model
             .kalman
             .clone()
-            .ok_or_else(|| Error::Data("the model has no Kalman parameters".into()))?;
+            .ok_or_else(|| Error::model("the model has no Kalman parameters"))?;
         let params = FusionParams {
             sigma2_vdrnn: g_v.mean_square(),
             sigma2_raw: g_raw.mean_square(),
@@ -238,7 +238,8 @@ impl FusionData {
         let mut params = self.params.clone();
         params.tensor_fnv1a64 = sums;
         let p = dir.join(FUSION_JSON);
-        let text = serde_json::to_string_pretty(&params).map_err(|e| Error::Data(e.to_string()))?;
+        let text = serde_json::to_string_pretty(&params)
+            .map_err(|e| Error::serialise(p.display().to_string(), e))?;
         std::fs::write(&p, text).map_err(|e| Error::io(&p, e))
     }
 

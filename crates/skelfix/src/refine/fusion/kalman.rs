@@ -90,8 +90,8 @@ impl KalmanParams {
         }
         let _ = prev_m;
         if nz < 2.0 || nv < 2.0 {
-            return Err(Error::Data(
-                "Kalman fit: the validation split has too few complete mocap frames".into(),
+            return Err(Error::training(
+                "Kalman fit: the validation split has too few complete mocap frames",
             ));
         }
         let var = |s: &[f64; POSE_DIM], ss: &[f64; POSE_DIM], n: f64| -> Vec<f64> {

@@ -53,7 +53,10 @@ fn sq_dist(a: &[f32], b: &[f32]) -> f32 {
 impl NeighbourIndex {
     pub fn new(keys: &[PoseVector]) -> Result<Self> {
         if keys.is_empty() {
-            return Err(Error::Data("soft-KNN: no training poses".into()));
+            return Err(Error::Empty {
+                context: "soft-KNN",
+                what: "training poses".into(),
+            });
         }
         let n = keys.len();
         let mut mean = [0.0f64; POSE_DIM];

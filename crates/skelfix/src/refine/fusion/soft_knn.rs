@@ -175,11 +175,10 @@ impl SoftKnn {
     ) -> Result<Self> {
         config.validate()?;
         if keys.len() != targets.len() {
-            return Err(Error::Data(format!(
-                "soft-KNN: {} keys but {} targets",
-                keys.len(),
-                targets.len()
-            )));
+            return Err(Error::Degenerate {
+                context: "soft-KNN",
+                message: format!("{} keys but {} targets", keys.len(), targets.len()),
+            });
         }
         let mut sigma = [0.0; POSE_DIM];
         let mut gate = [0.0; POSE_DIM];

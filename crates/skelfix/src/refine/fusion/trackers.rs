@@ -12,7 +12,7 @@ use crate::{Error, Result};
 
 fn sigma(v: &[f64]) -> Result<PoseVector> {
     v.try_into().map_err(|_| {
-        Error::Data(format!(
+        Error::model(format!(
             "fusion: {} variances, expected {POSE_DIM}",
             v.len()
         ))
@@ -23,7 +23,7 @@ fn kalman_params(model: &Model) -> Result<super::KalmanParams> {
     model
         .kalman
         .clone()
-        .ok_or_else(|| Error::Data("the model has no Kalman parameters".into()))
+        .ok_or_else(|| Error::model("the model has no Kalman parameters"))
 }
 
 /// What every tracker builder takes: the trained model, its fusion data and the soft-KNN

@@ -1,18 +1,7 @@
-//! Runs the cross-domain suite on real data and prints a compact table:
-//! `cargo run --release -p skelfix --example suite_probe -- [DATASET_DIR] [RECORDING...]`.
-//!
-//! Defaults: the paired dataset `out/ui-prmd` and the krajjat Kinect v2 recording
-//! `../shared/data/krajjat-kinect-v2/test/test_sequences/sequence_ainhoa_trimmed.tsv`
-//! (both relative to the workspace root). Methods: `SUITE_METHODS` (comma-separated), default
-//! kinect, kalman-cv, one-euro. Sweep repetitions per setting: `SUITE_REPS`, default 20.
+//! `skelfix eval --suite` and `eval --recording FILE`: the cross-domain suite's tables.
 
-use skelfix::experiment::suite::{run_suite, SuiteInputs, SuiteReport};
+use skelfix::experiment::suite::SuiteReport;
 use skelfix::metrics::naturalness::Naturalness;
-use skelfix::refine::fusion::SoftKnnConfig;
-use skelfix::refine::methods::{build, BuildInputs};
-use skelfix::simulator::domain::standard_sweep;
-use skelfix::simulator::kinect::SimConfig;
-use std::path::{Path, PathBuf};
 
 fn opt(v: Option<f64>, scale: f64, prec: usize) -> String {
     v.map_or("-".into(), |v| format!("{:.*}", prec, v * scale))
@@ -41,7 +30,9 @@ fn nat_header() -> String {
     )
 }
 
-fn print(report: &SuiteReport) {
+/// The suite as text: per recording, per sweep setting, the UI-PRMD test split, and every check
+/// a method fails against raw.
+pub fn print(report: &SuiteReport) {
     let Some(first) = report.methods.first() else {
         return;
     };
@@ -119,62 +110,4 @@ fn print(report: &SuiteReport) {
             println!("  {}: {w}", m.method);
         }
     }
-}
-
-fn main() -> skelfix::Result<()> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let mut args = std::env::args().skip(1);
-    let ds_dir = args
-        .next()
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("out/ui-prmd"));
-    let mut recs: Vec<PathBuf> = args.map(PathBuf::from).collect();
-    if recs.is_empty() {
-        recs.push(root.join(
-            "../shared/data/krajjat-kinect-v2/test/test_sequences/sequence_ainhoa_trimmed.tsv",
-        ));
-    }
-    let methods_env = std::env::var("SUITE_METHODS").unwrap_or_default();
-    let methods: Vec<&str> = if methods_env.is_empty() {
-        vec!["kinect", "kalman-cv", "one-euro"]
-    } else {
-        methods_env.split(',').collect()
-    };
-    let reps = match std::env::var("SUITE_REPS") {
-        Ok(v) => v
-            .parse()
-            .map_err(|_| skelfix::Error::Data(format!("SUITE_REPS={v}: not a whole number")))?,
-        Err(_) => 20,
-    };
-    let start = std::time::Instant::now();
-    let ds = skelfix::dataset::load(&ds_dir)?;
-    let mut recordings = Vec::new();
-    for p in &recs {
-        let name = p
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("recording")
-            .to_string();
-        recordings.push((name, skelfix::io::read(p, &Default::default())?));
-    }
-    let loaded = start.elapsed().as_secs_f64();
-    let inputs = SuiteInputs {
-        dataset: Some(&ds),
-        recordings,
-        sweep: standard_sweep(),
-        sim: SimConfig::default(),
-        seed: 1,
-        max_sweep_reps: reps,
-    };
-    let knn = SoftKnnConfig::default();
-    let mut make = |id: &str| build(id, BuildInputs::none(&knn)).map(|b| b.refiner);
-    let report = run_suite(&inputs, &methods, &mut make, &mut |_| {})?;
-    let total = start.elapsed().as_secs_f64();
-    print(&report);
-    println!(
-        "\nload {loaded:.1} s, suite {:.1} s ({} methods)",
-        total - loaded,
-        methods.len()
-    );
-    Ok(())
 }

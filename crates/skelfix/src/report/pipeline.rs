@@ -1,0 +1,116 @@
+//! The whole report run: load the model and its fusion data, evaluate every method, find the
+//! worst raw frames, gather the provenance, write the files. `skelfix report` and the demo call
+//! [`generate`].
+
+use super::{describe_dataset, worst_frames, write, Provenance};
+use crate::dataset::store::fnv1a64;
+use crate::dataset::{PairedDataset, Split};
+use crate::experiment::evaluate;
+use crate::refine::baselines::Objective;
+use crate::refine::drnn::model::{MODEL_FILE, WEIGHTS_FILE};
+use crate::refine::drnn::Model;
+use crate::refine::fusion::{FusionData, SoftKnnConfig};
+use crate::refine::methods::{self, BuildInputs};
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// What a report is made from.
+pub struct ReportInputs<'a> {
+    /// The paired dataset (loaded); its header says what it holds (see [`describe_dataset`]).
+    pub dataset: &'a PairedDataset,
+    /// The trained model's directory; fusion data missing from it are fitted on `dataset` and
+    /// saved there.
+    pub model_dir: &'a Path,
+    /// Where `report.md`, `report.html`, `report.json` and `figures/` go.
+    pub out_dir: &'a Path,
+    /// The split evaluated.
+    pub split: Split,
+    /// Method ids (None: every method in the registry, in its order).
+    pub methods: Option<Vec<String>>,
+    /// Exercises shown in the skeleton figure (those with the worst raw frames).
+    pub skeleton_exercises: usize,
+    /// The command line that made the report, for its provenance.
+    pub command: String,
+    /// The source revision of the code that made it.
+    pub git_revision: String,
+}
+
+/// What [`generate`] reports while it runs.
+pub enum ReportProgress<'a> {
+    /// A step that takes a while is starting (e.g. fitting missing fusion data).
+    Notice(&'a str),
+    /// Evaluation: `method` is running, `done` of `total` steps finished.
+    Evaluating {
+        method: &'a str,
+        done: usize,
+        total: usize,
+    },
+}
+
+/// FNV-1a 64 over the model's files (model.json, then the weights), hex.
+pub fn model_fingerprint(dir: &Path) -> Result<String> {
+    let mut bytes = Vec::new();
+    for f in [MODEL_FILE, WEIGHTS_FILE] {
+        let p = dir.join(f);
+        bytes.extend(std::fs::read(&p).map_err(|e| Error::io(&p, e))?);
+    }
+    Ok(format!("{:016x}", fnv1a64(&bytes)))
+}
+
+/// Evaluates the methods on the split, finds the worst raw-Kinect frames (with sknnkf's output
+/// there) and writes the report with its provenance; returns the files written.
+pub fn generate(
+    inputs: ReportInputs<'_>,
+    progress: &mut dyn FnMut(ReportProgress<'_>),
+) -> Result<Vec<PathBuf>> {
+    let ds = inputs.dataset;
+    let model = Model::load(inputs.model_dir)?;
+    let split = inputs.split;
+    let fd = FusionData::load_or_fit(inputs.model_dir, &model, Some(ds), &mut |m| {
+        progress(ReportProgress::Notice(m))
+    })?;
+    let methods: Vec<String> = inputs
+        .methods
+        .clone()
+        .unwrap_or_else(|| methods::ids().iter().map(|s| s.to_string()).collect());
+    let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
+    let knn = SoftKnnConfig::default();
+    let result = evaluate(ds, &model, Some(&fd), &ids, split, &knn, &mut |m, d, t| {
+        progress(ReportProgress::Evaluating {
+            method: m,
+            done: d,
+            total: t,
+        })
+    })?;
+    let mut sknnkf = methods::build(
+        "sknnkf",
+        BuildInputs {
+            dataset: Some(ds),
+            model: Some(&model),
+            fusion: Some(&fd),
+            knn: &knn,
+        },
+    )?
+    .refiner;
+    let worst = worst_frames(ds, split, sknnkf.as_mut(), inputs.skeleton_exercises)?;
+    let mut seeds: Vec<(String, u64)> = model
+        .networks
+        .iter()
+        .filter_map(|(name, n)| Some((name.clone(), n.settings.get("seed")?.as_u64()?)))
+        .collect();
+    seeds.sort();
+    let prov = Provenance {
+        command: inputs.command,
+        git_revision: inputs.git_revision,
+        dataset_fingerprint: ds.fingerprint.clone(),
+        dataset_description: describe_dataset(&ds.header, split),
+        model_fingerprint: model_fingerprint(inputs.model_dir)?,
+        seeds,
+        split: result.split.clone(),
+        tuning_objective: format!(
+            "J = APE (m) + {} x AJE (m/frame^3) on the validation split",
+            Objective::DEFAULT_JERK_WEIGHT
+        ),
+    };
+    write(inputs.out_dir, &result, &prov, &worst)
+}
