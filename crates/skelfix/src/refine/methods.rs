@@ -217,6 +217,7 @@ pub static METHODS: &[Method] = &[
     Method { id: "kalman-ca", family: B, summary: "per-joint constant-acceleration Kalman filter", paper: None, figures: &[], build: Build::Baseline(params!(kalman::CA_FAMILY, baselines::KalmanCaParams::default())) },
     Method { id: "savgol", family: B, summary: "causal Savitzky-Golay filter", paper: None, figures: &[], build: Build::Baseline(params!(savgol::SAVGOL_FAMILY, baselines::SavGolParams::default())) },
     Method { id: "moving-average", family: B, summary: "causal moving average", paper: None, figures: &[], build: Build::Baseline(params!(savgol::MOVING_AVERAGE_FAMILY, baselines::MovingAverageParams::default())) },
+    Method { id: "ema", family: B, summary: "exponential smoothing, time constant 0.05 s", paper: None, figures: &[], build: Build::Baseline(params!(baselines::ema::FAMILY, baselines::ema::EmaParams::default())) },
     Method { id: "holt-tuned", family: T, summary: "Holt, tuned on the validation split", paper: None, figures: &[HB, PJ], build: Build::Tuned(params!(holt::FAMILY, HoltParams::GESTURE)) },
     Method { id: "one-euro-tuned", family: T, summary: "One Euro, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(one_euro::FAMILY, baselines::OneEuroParams::default())) },
     Method { id: "kalman-cv-tuned", family: T, summary: "constant-velocity Kalman, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(kalman::CV_FAMILY, baselines::KalmanCvParams::default())) },

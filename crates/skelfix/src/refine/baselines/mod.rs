@@ -8,6 +8,7 @@
 //! restarts that joint's filter and is passed through as not tracked. Each has a `-tuned` form
 //! whose parameters a search chooses on the validation split ([`tune`]).
 
+pub mod ema;
 pub mod holt;
 pub mod kalman;
 pub mod knobs;
