@@ -124,7 +124,19 @@ pub fn run(a: DemoArgs) -> Result<()> {
         model_dir.display()
     );
     println!("[3/3] evaluating every tracker and baseline, writing the report");
-    crate::report::write_report(&ds, &model_dir, &report_dir, Split::Test, None, 4)?;
+    let cross = crate::report::CrossDomain {
+        recordings: Vec::new(),
+        sweep_reps: if a.quick { 4 } else { 20 },
+    };
+    crate::report::write_report(
+        &ds,
+        &model_dir,
+        &report_dir,
+        Split::Test,
+        None,
+        4,
+        Some(cross),
+    )?;
     println!(
         "demo finished in {:.0} s: {}",
         started.elapsed().as_secs_f64(),

@@ -26,6 +26,21 @@ pub struct ReportArgs {
     /// Exercises shown in the skeleton figure (those with the worst raw frames).
     #[arg(long, default_value_t = 4)]
     pub skeleton_exercises: usize,
+    /// A raw recording without ground truth for the cross-domain section (repeatable).
+    #[arg(long)]
+    pub recording: Vec<PathBuf>,
+    /// Test repetitions simulated per domain-sweep setting in the cross-domain section.
+    #[arg(long, default_value_t = 20)]
+    pub sweep_reps: usize,
+    /// Leave the cross-domain section out.
+    #[arg(long)]
+    pub no_cross_domain: bool,
+}
+
+/// What the report's cross-domain section runs on.
+pub struct CrossDomain {
+    pub recordings: Vec<PathBuf>,
+    pub sweep_reps: usize,
 }
 
 /// The source revision this binary was built from (embedded by `build.rs`).
@@ -47,7 +62,16 @@ pub fn write_report(
     split: Split,
     methods: Option<Vec<String>>,
     skeleton_exercises: usize,
+    cross: Option<CrossDomain>,
 ) -> Result<()> {
+    let mut recordings = Vec::new();
+    for p in cross.iter().flat_map(|c| &c.recordings) {
+        let name = p
+            .file_name()
+            .and_then(|s| s.to_str())
+            .unwrap_or("recording");
+        recordings.push((name.to_string(), skelfix::io::read(p, &Default::default())?));
+    }
     let bar = Progress::new("report");
     let files = report::generate(
         ReportInputs {
@@ -59,6 +83,9 @@ pub fn write_report(
             skeleton_exercises,
             command: command_line(),
             git_revision: git_revision(),
+            cross_domain: cross.is_some(),
+            sweep_reps: cross.as_ref().map_or(0, |c| c.sweep_reps),
+            recordings,
         },
         &mut |p| match p {
             ReportProgress::Notice(m) => eprintln!("{m}"),
@@ -88,5 +115,9 @@ pub fn run(a: ReportArgs) -> Result<()> {
         a.split,
         a.methods,
         a.skeleton_exercises,
+        (!a.no_cross_domain).then_some(CrossDomain {
+            recordings: a.recording,
+            sweep_reps: a.sweep_reps,
+        }),
     )
 }

@@ -10,6 +10,7 @@
 
 pub mod canvas;
 pub mod charts;
+pub mod cross_domain;
 mod document;
 mod figures;
 mod pipeline;
@@ -25,6 +26,7 @@ pub use worst::{worst_frames, WorstFrame};
 
 use crate::dataset::store::Header;
 use crate::dataset::Split;
+use crate::experiment::suite::SuiteReport;
 use crate::experiment::EvalReport;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -81,6 +83,7 @@ pub fn write(
     report: &EvalReport,
     prov: &Provenance,
     worst: &[WorstFrame],
+    suite: Option<&SuiteReport>,
 ) -> Result<Vec<PathBuf>> {
     let figdir = dir.join("figures");
     std::fs::create_dir_all(&figdir).map_err(|e| Error::io(&figdir, e))?;
@@ -98,7 +101,10 @@ pub fn write(
         )?;
         put(figdir.join(format!("{}.png", f.stem)), &f.canvas.to_png())?;
     }
-    let blocks = document::document(report, prov, &figs);
+    let mut blocks = document::document(report, prov, &figs);
+    if let Some(s) = suite {
+        blocks.extend(cross_domain::blocks(s));
+    }
     put(dir.join("report.md"), render::markdown(&blocks).as_bytes())?;
     put(dir.join("report.html"), render::html(&blocks).as_bytes())?;
     #[derive(Serialize)]
@@ -106,10 +112,13 @@ pub fn write(
         provenance: &'a Provenance,
         #[serde(flatten)]
         report: &'a EvalReport,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cross_domain: Option<&'a SuiteReport>,
     }
     let json = serde_json::to_string_pretty(&Json {
         provenance: prov,
         report,
+        cross_domain: suite,
     })
     .map_err(|e| Error::serialise("the report JSON", e))?;
     put(dir.join("report.json"), json.as_bytes())?;
@@ -209,7 +218,7 @@ mod tests {
             tuning_objective: "J".into(),
         };
         let dir = std::env::temp_dir().join(format!("skelfix-report-{}", std::process::id()));
-        let files = write(&dir, &report, &prov, &[]).unwrap();
+        let files = write(&dir, &report, &prov, &[], None).unwrap();
         let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
         assert!(md.contains("0123abc") && md.contains("skelfix report --dataset D"));
         assert!(

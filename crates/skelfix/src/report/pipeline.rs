@@ -6,11 +6,13 @@ use super::{describe_dataset, worst_frames, write, Provenance};
 use crate::dataset::store::fnv1a64;
 use crate::dataset::{PairedDataset, Split};
 use crate::experiment::evaluate;
+use crate::experiment::suite::{run_suite, SuiteInputs};
 use crate::refine::baselines::Objective;
 use crate::refine::drnn::model::{MODEL_FILE, WEIGHTS_FILE};
 use crate::refine::drnn::Model;
 use crate::refine::fusion::{FusionData, SoftKnnConfig};
 use crate::refine::methods::{self, BuildInputs};
+use crate::simulator::domain::standard_sweep;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -33,6 +35,22 @@ pub struct ReportInputs<'a> {
     pub command: String,
     /// The source revision of the code that made it.
     pub git_revision: String,
+    /// Whether to run the cross-domain suite (the dataset's test split and its simulated domain
+    /// sweeps, `sweep_reps` repetitions per setting, and `recordings`) for its section.
+    pub cross_domain: bool,
+    pub sweep_reps: usize,
+    /// Raw recordings without ground truth, by name, for the cross-domain section.
+    pub recordings: Vec<(String, crate::skeleton::Sequence)>,
+}
+
+/// The methods the cross-domain section runs: all but the soft-KNN trackers (slow, and the
+/// shipped model has no fusion data) and the tuned filters (tuned on the dataset itself).
+fn cross_domain_methods() -> Vec<&'static str> {
+    methods::METHODS
+        .iter()
+        .filter(|m| !m.needs_fusion_data() && !m.needs_dataset())
+        .map(|m| m.id)
+        .collect()
 }
 
 /// What [`generate`] reports while it runs.
@@ -112,5 +130,36 @@ pub fn generate(
             Objective::DEFAULT_JERK_WEIGHT
         ),
     };
-    write(inputs.out_dir, &result, &prov, &worst)
+    let suite = if inputs.cross_domain {
+        progress(ReportProgress::Notice("running the cross-domain suite ..."));
+        let suite_inputs = SuiteInputs {
+            dataset: Some(ds),
+            recordings: inputs.recordings,
+            sweep: standard_sweep(),
+            sim: Default::default(),
+            seed: 1,
+            max_sweep_reps: inputs.sweep_reps,
+        };
+        let mut build = |id: &str| -> Result<Box<dyn crate::refine::Refiner>> {
+            Ok(methods::build(
+                id,
+                BuildInputs {
+                    dataset: Some(ds),
+                    model: Some(&model),
+                    fusion: Some(&fd),
+                    knn: &knn,
+                },
+            )?
+            .refiner)
+        };
+        Some(run_suite(
+            &suite_inputs,
+            &cross_domain_methods(),
+            &mut build,
+            &mut |m| progress(ReportProgress::Notice(m)),
+        )?)
+    } else {
+        None
+    };
+    write(inputs.out_dir, &result, &prov, &worst, suite.as_ref())
 }
