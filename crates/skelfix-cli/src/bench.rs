@@ -6,6 +6,7 @@
 use anyhow::{Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
+use skelfix::refine::drnn::NetworkKind;
 use skelfix::refine::drnn::{Model, NetworkConfig, PdrnnRefiner, TrainedNet, VdrnnRefiner};
 use skelfix::refine::fusion::SoftKnnConfig;
 use skelfix::refine::methods::{self, BuildInputs, MethodFamily};
@@ -88,8 +89,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
         Some(m) => {
             let model = Model::load(m)?;
             (
-                model.network("pdrnn")?.clone(),
-                model.network("vdrnn")?.clone(),
+                model.network(NetworkKind::Pdrnn)?.clone(),
+                model.network(NetworkKind::Vdrnn)?.clone(),
             )
         }
         None => (random_net(7, 1)?, random_net(20, 2)?),

@@ -4,6 +4,7 @@ use crate::progress::Progress;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use skelfix::dataset::{self, Split};
+use skelfix::refine::drnn::NetworkKind;
 use skelfix::refine::drnn::PdrnnRefiner;
 use skelfix::refine::drnn::RootEncoding;
 use skelfix::refine::PassThrough;
@@ -126,7 +127,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     );
     // Test-split APE of the raw Kinect and the pDRNN: the headline check of the networks.
     let raw = drnn::refined_ape(&mut PassThrough, ds.split(Split::Test))?;
-    if let Ok(p) = model.network("pdrnn") {
+    if let Ok(p) = model.network(NetworkKind::Pdrnn) {
         let ape = drnn::refined_ape(&mut PdrnnRefiner::new(p)?, ds.split(Split::Test))?;
         println!(
             "test APE: kinect {:.1} mm, pdrnn {:.1} mm ({:+.1}%)",
@@ -140,7 +141,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         println!(
             "{name}: {} iterations, stop {}, final train loss {:.5}, best valid loss {}",
             last.map_or(0, |c| c.iteration),
-            net.stop,
+            format!("{:?}", net.stop),
             last.map_or(f64::NAN, |c| c.train_loss),
             net.curve
                 .iter()

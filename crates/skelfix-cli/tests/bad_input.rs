@@ -401,7 +401,9 @@ fn absurd_model_and_dataset_headers_are_errors() {
     let model = Model {
         dataset_fingerprint: "0".into(),
         preset: "test".into(),
-        networks: [("pdrnn".to_string(), net)].into_iter().collect(),
+        networks: [(skelfix::refine::drnn::NetworkKind::Pdrnn, net)]
+            .into_iter()
+            .collect(),
         kalman: None,
     };
     let mdir = d.join("model");

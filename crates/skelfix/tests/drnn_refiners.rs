@@ -1,6 +1,7 @@
 //! The network refiners as refiners: causal, identical offline and streaming, and their model
 //! files round-trip and fail clearly. Small random networks; no data needed.
 
+use skelfix::refine::drnn::NetworkKind;
 use skelfix::refine::drnn::{
     Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet, VdrnnRefiner,
 };
@@ -47,9 +48,9 @@ fn walk(n: usize, seed: u64) -> Sequence {
 /// the test walk's (so neighbours are found and gates sometimes pass).
 fn small_model() -> (Model, FusionData) {
     let mut networks = BTreeMap::new();
-    networks.insert("pdrnn".to_string(), net(7, 1, RootEncoding::Correction));
-    networks.insert("vdrnn".to_string(), net(20, 2, RootEncoding::Absolute));
-    networks.insert("vdrnnplus".to_string(), net(20, 3, RootEncoding::Absolute));
+    networks.insert(NetworkKind::Pdrnn, net(7, 1, RootEncoding::Correction));
+    networks.insert(NetworkKind::Vdrnn, net(20, 2, RootEncoding::Absolute));
+    networks.insert(NetworkKind::VdrnnPlus, net(20, 3, RootEncoding::Absolute));
     let kalman = KalmanParams {
         q: vec![1e-4; 48],
         r: vec![4e-4; 48],
@@ -204,8 +205,8 @@ fn batch_equals_streaming() {
 fn model_files_round_trip_and_fail_clearly() {
     let dir = std::env::temp_dir().join(format!("skelfix-model-{}", std::process::id()));
     let mut networks = BTreeMap::new();
-    networks.insert("pdrnn".to_string(), net(7, 5, RootEncoding::Correction));
-    networks.insert("vdrnn".to_string(), net(20, 6, RootEncoding::Absolute));
+    networks.insert(NetworkKind::Pdrnn, net(7, 5, RootEncoding::Correction));
+    networks.insert(NetworkKind::Vdrnn, net(20, 6, RootEncoding::Absolute));
     let m = Model {
         dataset_fingerprint: "abc".into(),
         preset: "test".into(),

@@ -4,6 +4,7 @@
 //! `--include-ignored`) when the data are there.
 
 use skelfix::dataset::{self, Split, UiPrmdConfig};
+use skelfix::refine::drnn::NetworkKind;
 use skelfix::refine::drnn::{Model, PdrnnRefiner};
 use skelfix::refine::PassThrough;
 use skelfix::training::drnn::{refined_ape, train, TrainConfig, Which};
@@ -28,8 +29,8 @@ fn fast_preset_trains_all_networks_and_lowers_test_ape() {
     let ds = dataset::load(&dir.join("ds")).unwrap();
     let tc = TrainConfig::preset(skelfix::training::drnn::Preset::Fast);
     let model = train(&ds, &tc, Which::All, None, &mut |_| {}).unwrap();
-    for name in ["pdrnn", "vdrnn", "vdrnnplus"] {
-        assert!(model.networks.contains_key(name), "{name} missing");
+    for name in NetworkKind::ALL {
+        assert!(model.networks.contains_key(&name), "{name} missing");
     }
     assert!(model.kalman.is_some());
     model.save(&dir.join("model")).unwrap();
@@ -37,7 +38,7 @@ fn fast_preset_trains_all_networks_and_lowers_test_ape() {
     assert_eq!(back.dataset_fingerprint, ds.fingerprint);
     let raw = refined_ape(&mut PassThrough, ds.split(Split::Test)).unwrap();
     let ape = refined_ape(
-        &mut PdrnnRefiner::new(back.network("pdrnn").unwrap()).unwrap(),
+        &mut PdrnnRefiner::new(back.network(NetworkKind::Pdrnn).unwrap()).unwrap(),
         ds.split(Split::Test),
     )
     .unwrap();

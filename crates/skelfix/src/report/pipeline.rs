@@ -114,7 +114,7 @@ pub fn generate(
     let mut seeds: Vec<(String, u64)> = model
         .networks
         .iter()
-        .filter_map(|(name, n)| Some((name.clone(), n.settings.get("seed")?.as_u64()?)))
+        .filter_map(|(name, n)| Some((name.to_string(), n.settings.get("seed")?.as_u64()?)))
         .collect();
     seeds.sort();
     let prov = Provenance {

@@ -22,6 +22,7 @@ use crate::metrics::accuracy::{add_joint_errors, mean_error};
 use crate::refine::drnn::{
     CurvePoint, Encoder, JointHold, Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet,
 };
+use crate::refine::drnn::{NetworkKind, TrainingStop};
 use crate::refine::fusion::{KalmanFusion, KalmanParams};
 use crate::refine::Refiner;
 use crate::rng::Rng;
@@ -385,14 +386,14 @@ pub fn train_net(
             let (s, _) = lbfgs::minimize(&mut f, &mut p, l, &mut |it| {
                 record(it.iteration, it.evaluations, it.value, it.x, max_it)
             });
-            stop = format!("{s:?}");
+            stop = TrainingStop::from(s);
         }
         OptimizerConfig::Adam(a) => {
             let mut rng = Rng::new(cfg.seed ^ 0xADA);
             let mut adam = Adam::new(layout.n_params);
             let mut g = vec![0.0f32; layout.n_params];
             let mut ids: Vec<usize> = (0..tset.n_windows()).collect();
-            let mut reason = "MaxEpochs".to_string();
+            let mut reason = TrainingStop::MaxEpochs;
             let mut evals = 0;
             for epoch in 1..=a.epochs {
                 rng.shuffle(&mut ids);
@@ -410,7 +411,7 @@ pub fn train_net(
                     evals += 1;
                 }
                 if !record(epoch, evals, sum / batches.max(1) as f64, &p, a.epochs) {
-                    reason = "EarlyStopping".into();
+                    reason = TrainingStop::EarlyStopping;
                     break;
                 }
             }
@@ -483,10 +484,10 @@ pub fn train(
             cfg.chunk,
             progress,
         )?;
-        model.networks.insert("pdrnn".into(), net);
+        model.networks.insert(NetworkKind::Pdrnn, net);
     }
     if matches!(which, Which::All | Which::Vdrnn) {
-        let p = model.network("pdrnn")?.clone();
+        let p = model.network(NetworkKind::Pdrnn)?.clone();
         let tr = vdrnn_series(train.iter(), &p)?;
         let va = vdrnn_series(ds.split(Split::Valid), &p)?;
         let net = train_net(
@@ -498,12 +499,12 @@ pub fn train(
             cfg.chunk,
             progress,
         )?;
-        model.networks.insert("vdrnn".into(), net);
+        model.networks.insert(NetworkKind::Vdrnn, net);
     }
     if matches!(which, Which::All | Which::VdrnnPlus) {
         let (p, v) = (
-            model.network("pdrnn")?.clone(),
-            model.network("vdrnn")?.clone(),
+            model.network(NetworkKind::Pdrnn)?.clone(),
+            model.network(NetworkKind::Vdrnn)?.clone(),
         );
         // Sec. 4.2: Q and R from the validation split, then vDRNN+ on the Kalman output (4.3).
         let kalman = KalmanParams::fit(ds.split(Split::Valid), &p, &v)?;
@@ -518,7 +519,7 @@ pub fn train(
             cfg.chunk,
             progress,
         )?;
-        model.networks.insert("vdrnnplus".into(), net);
+        model.networks.insert(NetworkKind::VdrnnPlus, net);
         model.kalman = Some(kalman);
     }
     Ok(model)

@@ -12,7 +12,7 @@ pub mod runner;
 pub mod shipped;
 
 pub use encoding::{Encoder, RootEncoding};
-pub use model::{CurvePoint, Model, TrainedNet};
+pub use model::{CurvePoint, Model, NetworkKind, TrainedNet, TrainingStop};
 pub use network::{Architecture, Layout, NetworkConfig, Scratch};
 pub use refiners::{JointHold, PdrnnRefiner, VdrnnRefiner};
 pub use runner::NetRunner;

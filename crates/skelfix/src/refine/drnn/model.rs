@@ -55,8 +55,79 @@ pub struct TrainedNet {
     pub input_norm: Normalizer,
     pub output_norm: Normalizer,
     pub curve: Vec<CurvePoint>,
-    pub stop: String,
+    pub stop: TrainingStop,
     pub settings: serde_json::Value,
+}
+
+/// The three networks a model holds (Sec. 3-4 of the paper); in files by their lower-case
+/// names, in this order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum NetworkKind {
+    /// Pose correction (Sec. 3).
+    #[serde(rename = "pdrnn")]
+    Pdrnn,
+    /// Velocities of the pDRNN output (Sec. 4.1).
+    #[serde(rename = "vdrnn")]
+    Vdrnn,
+    /// Velocities of the Kalman fusion's output (Sec. 4.3).
+    #[serde(rename = "vdrnnplus")]
+    VdrnnPlus,
+}
+
+impl NetworkKind {
+    pub const ALL: [NetworkKind; 3] = [
+        NetworkKind::Pdrnn,
+        NetworkKind::Vdrnn,
+        NetworkKind::VdrnnPlus,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            NetworkKind::Pdrnn => "pdrnn",
+            NetworkKind::Vdrnn => "vdrnn",
+            NetworkKind::VdrnnPlus => "vdrnnplus",
+        }
+    }
+}
+
+impl std::fmt::Display for NetworkKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why a network's training stopped (in files by these names).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TrainingStop {
+    /// Not trained (a freshly initialised network).
+    #[serde(rename = "untrained")]
+    Untrained,
+    /// Adam ran its epochs.
+    MaxEpochs,
+    /// The validation loss stopped improving for the preset's patience.
+    EarlyStopping,
+    /// L-BFGS ran its iterations.
+    MaxIterations,
+    /// L-BFGS: the gradient fell below its tolerance.
+    Gradient,
+    /// L-BFGS: the loss stopped decreasing.
+    NoProgress,
+    /// L-BFGS: early stopping or the time budget ended it.
+    Callback,
+    /// L-BFGS: no step satisfied the line search.
+    LineSearchFailed,
+}
+
+impl From<crate::training::lbfgs::Stop> for TrainingStop {
+    fn from(s: crate::training::lbfgs::Stop) -> Self {
+        use crate::training::lbfgs::Stop;
+        match s {
+            Stop::MaxIterations => TrainingStop::MaxIterations,
+            Stop::Gradient => TrainingStop::Gradient,
+            Stop::NoProgress => TrainingStop::NoProgress,
+            Stop::Callback => TrainingStop::Callback,
+            Stop::LineSearchFailed => TrainingStop::LineSearchFailed,
+        }
+    }
 }
 
 /// `model.json` entry of one network (everything but the weights).
@@ -69,7 +140,7 @@ pub struct NetEntry {
     pub input_norm: Normalizer,
     pub output_norm: Normalizer,
     pub curve: Vec<CurvePoint>,
-    pub stop: String,
+    pub stop: TrainingStop,
     pub settings: serde_json::Value,
     pub weights_fnv1a64: String,
 }
@@ -80,7 +151,7 @@ pub struct ModelFile {
     pub skelfix_version: String,
     pub dataset_fingerprint: String,
     pub preset: String,
-    pub networks: BTreeMap<String, NetEntry>,
+    pub networks: BTreeMap<NetworkKind, NetEntry>,
     /// Kalman fusion noise (Sec. 4.2), fitted on the validation split.
     #[serde(default)]
     pub kalman: Option<crate::refine::fusion::KalmanParams>,
@@ -91,7 +162,7 @@ pub struct ModelFile {
 pub struct Model {
     pub dataset_fingerprint: String,
     pub preset: String,
-    pub networks: BTreeMap<String, TrainedNet>,
+    pub networks: BTreeMap<NetworkKind, TrainedNet>,
     pub kalman: Option<crate::refine::fusion::KalmanParams>,
 }
 
@@ -121,7 +192,7 @@ impl TrainedNet {
                 std: vec![out_std; o],
             },
             curve: vec![],
-            stop: "untrained".into(),
+            stop: TrainingStop::Untrained,
             settings: serde_json::Value::Null,
         })
     }
@@ -309,13 +380,13 @@ impl Model {
         let tensors: Vec<(&str, &[f32])> = self
             .networks
             .iter()
-            .map(|(n, t)| (n.as_str(), t.params.as_slice()))
+            .map(|(n, t)| (n.name(), t.params.as_slice()))
             .collect();
         let sums = write_safetensors(&dir.join(WEIGHTS_FILE), &tensors)?;
         let mut entries = BTreeMap::new();
         for ((name, net), sum) in self.networks.iter().zip(sums) {
             entries.insert(
-                name.clone(),
+                *name,
                 NetEntry {
                     config: net.config.clone(),
                     root_encoding: net.root_encoding,
@@ -324,7 +395,7 @@ impl Model {
                     input_norm: net.input_norm.clone(),
                     output_norm: net.output_norm.clone(),
                     curve: net.curve.clone(),
-                    stop: net.stop.clone(),
+                    stop: net.stop,
                     settings: net.settings.clone(),
                     weights_fnv1a64: sum,
                 },
@@ -394,7 +465,7 @@ impl Model {
         let want: Vec<(&str, &str, usize)> = mf
             .networks
             .iter()
-            .map(|(n, e)| (n.as_str(), e.weights_fnv1a64.as_str(), e.n_params))
+            .map(|(n, e)| (n.name(), e.weights_fnv1a64.as_str(), e.n_params))
             .collect();
         let tensors = parse_safetensors(wp, weights, &want)?;
         let mut networks = BTreeMap::new();
@@ -411,7 +482,7 @@ impl Model {
                 settings: e.settings,
             };
             net.layout()
-                .map_err(|err| Error::format(mp, format!("network {name:?}: {err}")))?;
+                .map_err(|err| Error::format(mp, format!("network {name}: {err}")))?;
             networks.insert(name, net);
         }
         Ok(Model {
@@ -422,11 +493,11 @@ impl Model {
         })
     }
 
-    pub fn network(&self, name: &str) -> Result<&TrainedNet> {
-        self.networks.get(name).ok_or_else(|| {
+    pub fn network(&self, kind: NetworkKind) -> Result<&TrainedNet> {
+        self.networks.get(&kind).ok_or_else(|| {
+            let has: Vec<&str> = self.networks.keys().map(|k| k.name()).collect();
             Error::model(format!(
-                "the model has no {name:?} network (it has {:?}); train it with `skelfix train --only {name}`",
-                self.networks.keys().collect::<Vec<_>>()
+                "the model has no {kind} network (it has {has:?}); train it with `skelfix train --only {kind}`"
             ))
         })
     }

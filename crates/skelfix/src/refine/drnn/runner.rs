@@ -265,7 +265,7 @@ mod tests {
                 std: vec![0.5, 1.0, 2.0],
             },
             curve: vec![],
-            stop: String::new(),
+            stop: crate::refine::drnn::TrainingStop::Untrained,
             settings: serde_json::Value::Null,
         }
     }

@@ -32,7 +32,7 @@ mod tests {
     #[test]
     fn the_shipped_model_loads_and_has_every_network_the_guarded_trackers_need() {
         let m = Model::shipped().unwrap();
-        for net in ["pdrnn", "vdrnn"] {
+        for net in crate::refine::drnn::NetworkKind::ALL {
             assert!(m.network(net).is_ok(), "{net}");
         }
         assert!(m.kalman.is_some());

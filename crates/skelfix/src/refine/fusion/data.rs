@@ -9,6 +9,7 @@
 use super::kalman::{KalmanFusion, KalmanParams};
 use crate::dataset::{PairedDataset, PairedRep, Split};
 use crate::refine::drnn::model::{read_safetensors, write_safetensors};
+use crate::refine::drnn::NetworkKind;
 use crate::refine::drnn::{JointHold, Model, NetRunner, VdrnnRefiner};
 use crate::refine::Refiner;
 use crate::skeleton::relative::{to_absolute_vector, velocity};
@@ -62,15 +63,15 @@ struct FrameValues {
 
 impl Sources {
     fn new(model: &Model) -> Result<Self> {
-        let p = model.network("pdrnn")?;
-        let v = model.network("vdrnn")?;
+        let p = model.network(NetworkKind::Pdrnn)?;
+        let v = model.network(NetworkKind::Vdrnn)?;
         let kalman = model.kalman.clone().ok_or_else(|| {
             Error::model("the model has no Kalman parameters: train all networks first")
         })?;
         Ok(Sources {
             nets: VdrnnRefiner::new(p, v)?,
             kf: KalmanFusion::new(p, v, kalman)?,
-            vplus: NetRunner::new(model.network("vdrnnplus")?)?,
+            vplus: NetRunner::new(model.network(NetworkKind::VdrnnPlus)?)?,
             hold: JointHold::default(),
         })
     }
@@ -274,7 +275,7 @@ impl FusionData {
         if p.exists() {
             std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
         }
-        if !(model.networks.contains_key("vdrnnplus") && model.kalman.is_some()) {
+        if !(model.networks.contains_key(&NetworkKind::VdrnnPlus) && model.kalman.is_some()) {
             return Ok(None);
         }
         let f = FusionData::fit(ds, model)?;

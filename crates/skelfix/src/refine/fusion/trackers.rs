@@ -4,6 +4,7 @@
 use super::data::FusionData;
 use super::kalman::{DiagonalKalman, KalmanFusion};
 use super::soft_knn::{SoftKnn, SoftKnnConfig};
+use crate::refine::drnn::NetworkKind;
 use crate::refine::drnn::{JointHold, Model, NetRunner, PdrnnRefiner, VdrnnRefiner};
 use crate::refine::Refiner;
 use crate::skeleton::relative::{from_absolute_vector, to_absolute_vector, velocity};
@@ -32,14 +33,16 @@ pub type TrackerBuilder = fn(&Model, &FusionData, &SoftKnnConfig) -> Result<Box<
 
 /// `pdrnn`: pDRNN alone (Sec. 3).
 pub fn pdrnn(model: &Model) -> Result<Box<dyn Refiner>> {
-    Ok(Box::new(PdrnnRefiner::new(model.network("pdrnn")?)?))
+    Ok(Box::new(PdrnnRefiner::new(
+        model.network(NetworkKind::Pdrnn)?,
+    )?))
 }
 
 /// `kf`: Kalman fusion, pDRNN measurement and vDRNN control (Sec. 4.2).
 pub fn kf(model: &Model) -> Result<Box<dyn Refiner>> {
     Ok(Box::new(KalmanFusion::new(
-        model.network("pdrnn")?,
-        model.network("vdrnn")?,
+        model.network(NetworkKind::Pdrnn)?,
+        model.network(NetworkKind::Vdrnn)?,
         kalman_params(model)?,
     )?))
 }
@@ -59,7 +62,10 @@ fn soft_knn_tracker(
     };
     Ok(Box::new(SknnTracker {
         id: id.to_string(),
-        nets: VdrnnRefiner::new(model.network("pdrnn")?, model.network("vdrnn")?)?,
+        nets: VdrnnRefiner::new(
+            model.network(NetworkKind::Pdrnn)?,
+            model.network(NetworkKind::Vdrnn)?,
+        )?,
         knn: SoftKnn::new(knn.clone(), keys, &fusion.targets, &sigma(gate)?)?,
         variant,
         hold: JointHold::default(),
@@ -97,11 +103,11 @@ pub fn naive_sknn(m: &Model, f: &FusionData, k: &SoftKnnConfig) -> Result<Box<dy
 pub fn sknnkf(model: &Model, fusion: &FusionData, knn: &SoftKnnConfig) -> Result<Box<dyn Refiner>> {
     Ok(Box::new(SknnKfTracker {
         kf: KalmanFusion::new(
-            model.network("pdrnn")?,
-            model.network("vdrnn")?,
+            model.network(NetworkKind::Pdrnn)?,
+            model.network(NetworkKind::Vdrnn)?,
             kalman_params(model)?,
         )?,
-        vplus: NetRunner::new(model.network("vdrnnplus")?)?,
+        vplus: NetRunner::new(model.network(NetworkKind::VdrnnPlus)?)?,
         knn: SoftKnn::new(
             knn.clone(),
             &fusion.keys_kalman,
@@ -119,7 +125,7 @@ pub fn sknnkf(model: &Model, fusion: &FusionData, knn: &SoftKnnConfig) -> Result
 /// `kf-pdrnn`: Kalman with the raw velocity as control, Q fitted from it (NOTES.md).
 pub fn kf_pdrnn(model: &Model, fusion: &FusionData, _: &SoftKnnConfig) -> Result<Box<dyn Refiner>> {
     Ok(Box::new(KfRawControl {
-        pdrnn: PdrnnRefiner::new(model.network("pdrnn")?)?,
+        pdrnn: PdrnnRefiner::new(model.network(NetworkKind::Pdrnn)?)?,
         filter: DiagonalKalman::new(fusion.params.kalman_raw_control.clone())?,
         hold: JointHold::default(),
         prev_raw: None,
