@@ -6,9 +6,11 @@ mod demo;
 mod eval;
 mod inspect;
 mod methods;
+mod osc;
 mod progress;
 mod report;
 mod simulate;
+mod stream;
 mod suite;
 mod train;
 
@@ -46,6 +48,8 @@ enum Command {
     Refine(eval::RefineArgs),
     /// Write the reproduction report: tables, figures, the paper's numbers beside ours.
     Report(report::ReportArgs),
+    /// Refine a live multi-body stream: JSON Lines on stdin/stdout, UDP or OSC.
+    Stream(stream::StreamArgs),
     /// Simulate a Kinect from mocap; `calibrate` and `check` it against real pairs.
     Simulate(simulate::SimulateArgs),
     /// The whole pipeline with no data: synthetic motion, simulated Kinect, training, report.
@@ -85,6 +89,7 @@ fn main() {
         Command::Eval(a) => eval::eval(a),
         Command::Refine(a) => eval::refine(a),
         Command::Report(a) => report::run(a),
+        Command::Stream(a) => stream::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Demo(a) => demo::run(a),
     };

@@ -139,9 +139,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
     for (name, net) in &model.networks {
         let last = net.curve.last();
         println!(
-            "{name}: {} iterations, stop {}, final train loss {:.5}, best valid loss {}",
+            "{name}: {} iterations, stop {:?}, final train loss {:.5}, best valid loss {}",
             last.map_or(0, |c| c.iteration),
-            format!("{:?}", net.stop),
+            net.stop,
             last.map_or(f64::NAN, |c| c.train_loss),
             net.curve
                 .iter()

@@ -21,6 +21,7 @@ pub mod report;
 pub mod rng;
 pub mod simulator;
 pub mod skeleton;
+pub mod stream;
 pub mod training;
 
 pub use error::{Error, Result};

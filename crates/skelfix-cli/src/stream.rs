@@ -1,0 +1,532 @@
+//! `skelfix stream [--method ID] [--model DIR] [--input SPEC] [--output SPEC] [--stats]
+//! [--body-timeout S] [--idle-exit S]`: live refinement of a multi-body skeleton stream
+//! ([`skelfix::stream`]).
+//!
+//! Frames are JSON Lines, exactly as `skelfix convert` writes them, with an optional
+//! `"body": N` per frame ([`skelfix::stream::line`]). An input or output SPEC is
+//!
+//! - `-`: standard input / output, one frame a line (the default);
+//! - `udp://HOST:PORT`: one frame a datagram; as input, listen on HOST:PORT (port 0: any free
+//!   port; the address is printed on stderr), as output, send to HOST:PORT;
+//! - `osc://HOST:PORT`: OSC 1.0 over UDP, one bundle a frame, holding `/bodies/{id}/time`
+//!   (double, the frame time in seconds) and, for each joint with a position,
+//!   `/bodies/{id}/joints/{Joint}` with x, y, z (floats, metres) and the tracking state (int,
+//!   1 inferred, 2 tracked). A frame without a body id is body 0. As input, every bundle or
+//!   message group of one body id with a time is a frame.
+//!
+//! The input never waits for the output: refined frames go through a bounded queue
+//! (`--queue`) to a writer thread, and a frame that finds the queue full is dropped and
+//! counted (`--stats`, and a warning on stderr). Frames keep their times (no resampling): the
+//! input is expected at about 30 Hz, the rate the methods were tuned for.
+
+use crate::eval::{fusion_data, load_model, method_parser};
+use crate::osc::{osc_decode, osc_encode};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use skelfix::refine::fusion::SoftKnnConfig;
+use skelfix::refine::methods::{self, BuildInputs};
+use skelfix::refine::Refiner;
+use skelfix::stream::{line, LatencyHistogram, StreamConfig, StreamFrame, StreamRefiner};
+use std::io::{BufRead, BufReader, Read as _, Write};
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver, TryRecvError, TrySendError};
+use std::time::{Duration, Instant};
+
+#[derive(Args)]
+pub struct StreamArgs {
+    /// Method id (`skelfix methods`; the `-tuned` ones need a dataset and cannot stream).
+    #[arg(long, default_value = methods::DEFAULT_METHOD, value_parser = method_parser())]
+    pub method: String,
+    /// A trained model directory (default: the model shipped with the tool).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Where frames come from: `-` (stdin), `udp://HOST:PORT` (listen) or `osc://HOST:PORT`.
+    #[arg(long, default_value = "-")]
+    pub input: String,
+    /// Where refined frames go: `-` (stdout), `udp://HOST:PORT` or `osc://HOST:PORT` (send).
+    #[arg(long, default_value = "-")]
+    pub output: String,
+    /// Print frames in/out/dropped and latency median/p99 on stderr at exit.
+    #[arg(long)]
+    pub stats: bool,
+    /// Seconds of stream time after which a body not seen is dropped (its refiner restarts).
+    #[arg(long, default_value_t = skelfix::stream::DEFAULT_BODY_TIMEOUT_S)]
+    pub body_timeout: f64,
+    /// Network input only: exit after this many seconds without a datagram (default: run
+    /// until interrupted; Ctrl-C still prints the statistics).
+    #[arg(long)]
+    pub idle_exit: Option<f64>,
+    /// Refined frames the output queue holds before new ones are dropped.
+    #[arg(long, default_value_t = 1024)]
+    pub queue: usize,
+}
+
+/// An input or output.
+#[derive(Clone, Debug, PartialEq)]
+enum Spec {
+    Stdio,
+    Udp(SocketAddr),
+    Osc(SocketAddr),
+}
+
+fn parse_spec(s: &str) -> Result<Spec> {
+    let resolve = |hp: &str| -> Result<SocketAddr> {
+        hp.to_socket_addrs()
+            .with_context(|| format!("{s:?}: HOST:PORT expected"))?
+            .next()
+            .with_context(|| format!("{s:?}: the host has no address"))
+    };
+    if s == "-" {
+        Ok(Spec::Stdio)
+    } else if let Some(hp) = s.strip_prefix("udp://") {
+        Ok(Spec::Udp(resolve(hp)?))
+    } else if let Some(hp) = s.strip_prefix("osc://") {
+        Ok(Spec::Osc(resolve(hp)?))
+    } else {
+        bail!("{s:?}: an input or output is `-`, udp://HOST:PORT or osc://HOST:PORT")
+    }
+}
+
+/// The longest input line taken (a 25-joint frame is about 2 kB).
+const MAX_LINE: usize = 1 << 20;
+/// Warnings of one kind shown before the rest are only counted.
+const MAX_WARNINGS: u64 = 5;
+
+/// Set by SIGINT/SIGTERM while reading from the network: stop, print the statistics.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+#[cfg(unix)]
+fn stop_on_signals() {
+    extern "C" fn on_signal(_: i32) {
+        STOP.store(true, Ordering::SeqCst);
+    }
+    extern "C" {
+        fn signal(signum: i32, handler: usize) -> usize;
+    }
+    const SIGINT: i32 = 2;
+    const SIGTERM: i32 = 15;
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        signal(SIGINT, on_signal as extern "C" fn(i32) as usize);
+        signal(SIGTERM, on_signal as extern "C" fn(i32) as usize);
+    }
+}
+
+#[cfg(not(unix))]
+fn stop_on_signals() {}
+
+type Factory = Box<dyn FnMut() -> skelfix::Result<Box<dyn Refiner>>>;
+
+/// Builds method `id` for each new body; built once here so a method that cannot be built
+/// fails at start, not on the first frame.
+fn factory(a: &StreamArgs) -> Result<Factory> {
+    let method = methods::get(&a.method)?;
+    if method.needs_dataset() {
+        bail!(
+            "{} is tuned on a dataset's validation split; stream a fixed method (`skelfix methods`)",
+            method.id
+        );
+    }
+    let model = match method.needs_model() {
+        true => Some(load_model(a.model.as_deref())?),
+        false => None,
+    };
+    let fusion = match (&a.model, &model, method.needs_fusion_data()) {
+        (Some(dir), Some(m), true) => Some(fusion_data(dir, m, None)?),
+        _ => None,
+    };
+    let knn = SoftKnnConfig::default();
+    let mut f: Factory = Box::new(move || {
+        Ok(method
+            .build(BuildInputs {
+                dataset: None,
+                model: model.as_ref(),
+                fusion: fusion.as_ref(),
+                knn: &knn,
+            })?
+            .refiner)
+    });
+    f().with_context(|| format!("building {}", method.id))?;
+    Ok(f)
+}
+
+/// A refined frame on its way out, with the instant its input arrived.
+struct Out {
+    frame: StreamFrame,
+    received: Instant,
+}
+
+/// What the writer thread did.
+#[derive(Default)]
+struct WriterStats {
+    written: u64,
+    send_errors: u64,
+    /// From the input's arrival to the output's hand-off to the sink.
+    latency: LatencyHistogram,
+}
+
+enum Sink {
+    Stdout(std::io::BufWriter<std::io::Stdout>),
+    Udp(UdpSocket, SocketAddr),
+    Osc(UdpSocket, SocketAddr),
+}
+
+fn sender(to: SocketAddr) -> Result<UdpSocket> {
+    let local = if to.is_ipv4() { "0.0.0.0:0" } else { "[::]:0" };
+    UdpSocket::bind(local).with_context(|| format!("binding a socket to send to {to}"))
+}
+
+impl Sink {
+    fn open(spec: &Spec) -> Result<Sink> {
+        Ok(match spec {
+            Spec::Stdio => Sink::Stdout(std::io::BufWriter::with_capacity(
+                1 << 16,
+                std::io::stdout(),
+            )),
+            Spec::Udp(a) => Sink::Udp(sender(*a)?, *a),
+            Spec::Osc(a) => Sink::Osc(sender(*a)?, *a),
+        })
+    }
+
+    fn send(&mut self, f: &StreamFrame) -> std::io::Result<()> {
+        match self {
+            Sink::Stdout(w) => {
+                w.write_all(line::format(f).as_bytes())?;
+                w.write_all(b"\n")
+            }
+            Sink::Udp(s, to) => s.send_to(line::format(f).as_bytes(), *to).map(|_| ()),
+            Sink::Osc(s, to) => s.send_to(&osc_encode(f), *to).map(|_| ()),
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            Sink::Stdout(w) => w.flush(),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The writer thread: sends every queued frame, flushing whenever the queue is empty. Standard
+/// output failing ends it (the reader is gone); a datagram that could not be sent is counted.
+fn write_all(mut sink: Sink, rx: Receiver<Out>) -> Result<WriterStats> {
+    let mut st = WriterStats::default();
+    let mut warned = 0;
+    loop {
+        let msg = match rx.try_recv() {
+            Ok(m) => m,
+            Err(TryRecvError::Empty) => {
+                sink.flush().context("writing to stdout")?;
+                match rx.recv() {
+                    Ok(m) => m,
+                    Err(_) => break,
+                }
+            }
+            Err(TryRecvError::Disconnected) => break,
+        };
+        match sink.send(&msg.frame) {
+            Ok(()) => {
+                st.written += 1;
+                st.latency.record(msg.received.elapsed());
+            }
+            Err(e) if matches!(sink, Sink::Stdout(_)) => {
+                return Err(e).context("writing to stdout");
+            }
+            Err(e) => {
+                st.send_errors += 1;
+                if warned < MAX_WARNINGS {
+                    warned += 1;
+                    eprintln!("warning: stream: a frame could not be sent: {e}");
+                }
+            }
+        }
+    }
+    sink.flush().context("writing to stdout")?;
+    Ok(st)
+}
+
+/// The reading side: parses, refines and queues frames, counting everything it drops.
+struct Pipeline {
+    sr: StreamRefiner<Factory>,
+    tx: std::sync::mpsc::SyncSender<Out>,
+    warned_invalid: u64,
+    warned_full: u64,
+    warned_refiner: u64,
+}
+
+fn warn(count: &mut u64, what: &str, msg: impl std::fmt::Display) {
+    *count += 1;
+    if *count <= MAX_WARNINGS {
+        eprintln!("warning: stream: {msg}");
+    }
+    if *count == MAX_WARNINGS {
+        eprintln!("warning: stream: further {what} are counted (--stats), not shown");
+    }
+}
+
+impl Pipeline {
+    /// Refines and queues one parsed frame. Errs only when the writer is gone.
+    fn frame(&mut self, f: StreamFrame, received: Instant) -> Result<()> {
+        let out = match self.sr.push(f.body, &f.frame, f.joints) {
+            Ok(o) => o,
+            Err(e) => {
+                warn(&mut self.warned_refiner, "refiner errors", e);
+                return Ok(());
+            }
+        };
+        match self.tx.try_send(Out {
+            frame: out,
+            received,
+        }) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Full(_)) => {
+                self.sr.output_full();
+                warn(
+                    &mut self.warned_full,
+                    "dropped frames",
+                    "the output is slower than the input: a frame was dropped",
+                );
+                Ok(())
+            }
+            Err(TrySendError::Disconnected(_)) => bail!("the output stopped"),
+        }
+    }
+
+    fn invalid(&mut self, e: impl std::fmt::Display) {
+        self.sr.reject_input();
+        warn(&mut self.warned_invalid, "bad frames", e);
+    }
+
+    /// One JSON line (blank lines are skipped).
+    fn line(&mut self, src: &Path, n: usize, text: &str, received: Instant) -> Result<()> {
+        if text.trim().is_empty() {
+            return Ok(());
+        }
+        match line::parse(src, n, text) {
+            Ok(f) => self.frame(f, received),
+            Err(e) => {
+                self.invalid(e);
+                Ok(())
+            }
+        }
+    }
+}
+
+fn read_stdin(p: &mut Pipeline) -> Result<()> {
+    let src = Path::new("<stdin>");
+    let mut r = BufReader::with_capacity(1 << 16, std::io::stdin().lock());
+    let mut buf = Vec::with_capacity(4096);
+    let mut n = 0;
+    loop {
+        buf.clear();
+        let got = (&mut r)
+            .take(MAX_LINE as u64 + 1)
+            .read_until(b'\n', &mut buf)
+            .context("reading stdin")?;
+        if got == 0 {
+            return Ok(());
+        }
+        n += 1;
+        let received = Instant::now();
+        if buf.len() > MAX_LINE && buf.last() != Some(&b'\n') {
+            // Skip the rest of an overlong line without keeping it.
+            loop {
+                let (skip, done) = {
+                    let b = r.fill_buf().context("reading stdin")?;
+                    match b.iter().position(|&c| c == b'\n') {
+                        Some(i) => (i + 1, true),
+                        None => (b.len(), b.is_empty()),
+                    }
+                };
+                r.consume(skip);
+                if done {
+                    break;
+                }
+            }
+            p.invalid(format!("<stdin>:{n}: line longer than {MAX_LINE} bytes"));
+            continue;
+        }
+        match std::str::from_utf8(&buf) {
+            Ok(text) => p.line(src, n, text, received)?,
+            Err(_) => p.invalid(format!("<stdin>:{n}: not UTF-8")),
+        }
+    }
+}
+
+/// Reads datagrams until EOF-like conditions: `idle_exit` seconds without one, or a signal.
+fn read_udp(p: &mut Pipeline, spec: &Spec, idle_exit: Option<f64>) -> Result<()> {
+    let (addr, osc) = match spec {
+        Spec::Udp(a) => (*a, false),
+        Spec::Osc(a) => (*a, true),
+        Spec::Stdio => unreachable!(),
+    };
+    let sock = UdpSocket::bind(addr).with_context(|| format!("listening on {addr}"))?;
+    let local = sock.local_addr()?;
+    let scheme = if osc { "osc" } else { "udp" };
+    eprintln!("stream: listening on {scheme}://{local}");
+    let name = format!("{scheme}://{local}");
+    let src = Path::new(&name);
+    stop_on_signals();
+    let poll = Duration::from_millis(200);
+    let idle = idle_exit.map(Duration::from_secs_f64);
+    let mut last = Instant::now();
+    let mut buf = vec![0u8; 1 << 16];
+    let mut n = 0;
+    while !STOP.load(Ordering::SeqCst) {
+        let wait = match idle {
+            Some(i) => match i.checked_sub(last.elapsed()) {
+                Some(left) if !left.is_zero() => left.min(poll),
+                _ => return Ok(()),
+            },
+            None => poll,
+        };
+        sock.set_read_timeout(Some(wait))?;
+        let len = match sock.recv_from(&mut buf) {
+            Ok((len, _)) => len,
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::Interrupted
+                ) =>
+            {
+                continue
+            }
+            Err(e) => return Err(e).with_context(|| format!("receiving on {local}")),
+        };
+        let received = Instant::now();
+        last = received;
+        n += 1;
+        if osc {
+            match osc_decode(&buf[..len]) {
+                Ok(frames) => {
+                    for f in frames {
+                        p.frame(f, received)?;
+                    }
+                }
+                Err(e) => p.invalid(format!("{name}: datagram {n}: {e}")),
+            }
+            continue;
+        }
+        match std::str::from_utf8(&buf[..len]) {
+            Ok(text) => {
+                for l in text.lines() {
+                    p.line(src, n, l, received)?;
+                }
+            }
+            Err(_) => p.invalid(format!("{name}: datagram {n}: not UTF-8")),
+        }
+    }
+    Ok(())
+}
+
+/// Peak resident memory of this process (Linux `VmHWM`), kB.
+fn peak_rss_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn us(v: Option<f64>) -> String {
+    v.map_or("n/a".into(), |s| format!("{:.1} us", s * 1e6))
+}
+
+pub fn run(a: StreamArgs) -> Result<()> {
+    let input = parse_spec(&a.input).context("--input")?;
+    let output = parse_spec(&a.output).context("--output")?;
+    if let Some(s) = a.idle_exit {
+        if !(s.is_finite() && s > 0.0) {
+            bail!("--idle-exit {s}: a number of seconds above 0 expected");
+        }
+    }
+    if a.queue == 0 {
+        bail!("--queue 0: the output queue must hold at least one frame");
+    }
+    let config = StreamConfig {
+        body_timeout_s: a.body_timeout,
+        ..Default::default()
+    };
+    config.validate().context("--body-timeout")?;
+    let sr = StreamRefiner::new(config, factory(&a)?)?;
+    let sink = Sink::open(&output)?;
+    let (tx, rx) = sync_channel::<Out>(a.queue);
+    let writer = std::thread::Builder::new()
+        .name("stream-writer".into())
+        .spawn(move || write_all(sink, rx))?;
+    let mut p = Pipeline {
+        sr,
+        tx,
+        warned_invalid: 0,
+        warned_full: 0,
+        warned_refiner: 0,
+    };
+    let read = match &input {
+        Spec::Stdio => read_stdin(&mut p),
+        net => read_udp(&mut p, net, a.idle_exit),
+    };
+    let Pipeline { sr, tx, .. } = p;
+    drop(tx);
+    let written = writer
+        .join()
+        .map_err(|_| anyhow::anyhow!("the stream writer panicked"))?;
+    // A writer error (stdout closed) explains a read error that followed it.
+    let ws = written?;
+    read?;
+    if a.stats {
+        let s = sr.stats();
+        let (e2e, step) = (ws.latency.summary(), s.latency.summary());
+        eprintln!(
+            "stream: frames in {}, out {}, dropped {} (invalid {}, output full {}, refiner {}, send errors {})",
+            s.frames_in,
+            ws.written,
+            s.dropped() + ws.send_errors,
+            s.dropped_invalid,
+            s.dropped_output_full,
+            s.dropped_refiner,
+            ws.send_errors
+        );
+        eprintln!(
+            "stream: bodies started {}, timed out {}, lost {}, evicted {}; time resets {}; peak RSS {}",
+            s.bodies_started,
+            s.bodies_timed_out,
+            s.bodies_lost,
+            s.bodies_evicted,
+            s.time_resets,
+            peak_rss_kb().map_or("n/a".into(), |kb| format!("{kb} kB"))
+        );
+        eprintln!(
+            "stream: latency in->out median {}, p99 {}, max {}; refine median {}, p99 {}",
+            us(e2e.median_s),
+            us(e2e.p99_s),
+            us(e2e.max_s),
+            us(step.median_s),
+            us(step.p99_s)
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specs_parse_and_bad_ones_say_what_is_expected() {
+        assert_eq!(parse_spec("-").unwrap(), Spec::Stdio);
+        assert_eq!(
+            parse_spec("udp://127.0.0.1:9000").unwrap(),
+            Spec::Udp("127.0.0.1:9000".parse().unwrap())
+        );
+        assert_eq!(
+            parse_spec("osc://127.0.0.1:9001").unwrap(),
+            Spec::Osc("127.0.0.1:9001".parse().unwrap())
+        );
+        for bad in ["ws://127.0.0.1:1", "udp://nope", "file.jsonl"] {
+            let e = format!("{:#}", parse_spec(bad).unwrap_err());
+            assert!(e.contains(bad), "{e}");
+        }
+    }
+}

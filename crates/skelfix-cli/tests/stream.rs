@@ -1,0 +1,277 @@
+//! `skelfix stream`: live equals offline. The same recording through `stream` (stdin, UDP
+//! loopback, two interleaved bodies) and through `refine` gives the same lines, byte for byte.
+//! Network use is 127.0.0.1 only; every wait is bounded in count and time.
+
+use std::io::{BufRead, BufReader, Read};
+use std::net::UdpSocket;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_skelfix"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skelfix-stream-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const JOINTS: [&str; 6] = [
+    "SpineBase",
+    "SpineMid",
+    "Head",
+    "HandLeft",
+    "HandRight",
+    "KneeLeft",
+];
+
+/// A 30 Hz CSV recording with jitter, inferred frames, a joint that appears late (Head, from
+/// frame 20) and a gap (HandRight, frames 40..50), converted to JSON Lines by `convert`.
+fn fixture(dir: &Path, name: &str, seed: u64, frames: usize) -> PathBuf {
+    let mut s = String::from("time");
+    for j in JOINTS {
+        s.push_str(&format!(",{j}_x,{j}_y,{j}_z,{j}_state"));
+    }
+    s.push('\n');
+    let mut rng = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut noise = || {
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.02
+    };
+    for i in 0..frames {
+        let t = i as f64 / 30.0;
+        s.push_str(&format!("{t:.6}"));
+        for (k, j) in JOINTS.iter().enumerate() {
+            let absent = (*j == "Head" && i < 20) || (*j == "HandRight" && (40..50).contains(&i));
+            if absent {
+                s.push_str(",,,,0");
+                continue;
+            }
+            let state = if (i + k) % 17 == 0 { 1 } else { 2 };
+            let phase = seed as f64 + k as f64;
+            s.push_str(&format!(
+                ",{:.6},{:.6},{:.6},{state}",
+                0.1 * k as f64 + 0.2 * (1.3 * t + phase).sin() + noise(),
+                0.2 * k as f64 + 0.1 * (2.1 * t + phase).cos() + noise(),
+                2.2 + 0.05 * t + noise()
+            ));
+        }
+        s.push('\n');
+    }
+    let csv = dir.join(format!("{name}.csv"));
+    std::fs::write(&csv, s).unwrap();
+    let jsonl = dir.join(format!("{name}.jsonl"));
+    let o = bin()
+        .arg("convert")
+        .arg(&csv)
+        .arg("-o")
+        .arg(&jsonl)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    jsonl
+}
+
+fn lines(p: &Path) -> Vec<String> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect()
+}
+
+/// `skelfix refine --method kalman-cv IN -o OUT --times working`, as lines.
+fn refined(input: &Path) -> Vec<String> {
+    let out = input.with_extension("ref.jsonl");
+    let o = bin()
+        .args(["refine", "--method", "kalman-cv", "--times", "working"])
+        .arg(input)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    lines(&out)
+}
+
+/// `skelfix stream --method kalman-cv --stats < input`: stdout lines and stderr.
+fn stream_stdin(input: &Path) -> (Vec<String>, String) {
+    let o = bin()
+        .args(["stream", "--method", "kalman-cv", "--stats"])
+        .stdin(std::fs::File::open(input).unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    let out = String::from_utf8(o.stdout).unwrap();
+    (out.lines().map(str::to_string).collect(), err)
+}
+
+fn assert_same(got: &[String], want: &[String]) {
+    assert_eq!(got.len(), want.len(), "frame count");
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        assert_eq!(g, w, "frame {i}");
+    }
+}
+
+#[test]
+fn stdin_stream_equals_offline_refine() {
+    let d = tmp("stdin");
+    let input = fixture(&d, "rec", 1, 120);
+    let want = refined(&input);
+    let (got, err) = stream_stdin(&input);
+    assert_same(&got, &want);
+    assert!(
+        err.contains("frames in 120, out 120, dropped 0"),
+        "stats: {err}"
+    );
+    assert!(err.contains("latency in->out median"), "{err}");
+    // The filter changed the input (otherwise equality would prove nothing).
+    assert_ne!(lines(&input)[60], want[60]);
+}
+
+#[test]
+fn two_interleaved_bodies_each_equal_refining_alone() {
+    let d = tmp("bodies");
+    let a = fixture(&d, "a", 1, 120);
+    let b = fixture(&d, "b", 2, 90);
+    let (la, lb) = (lines(&a), lines(&b));
+    let tag = |body: u32, l: &str| format!("{{\"body\":{body},{}", &l[1..]);
+    let mut mixed = String::new();
+    for i in 0..la.len().max(lb.len()) {
+        // Body 2 leads on odd frames: the order within a time step does not matter.
+        let (first, second) = if i % 2 == 1 { (2, 1) } else { (1, 2) };
+        for body in [first, second] {
+            let src = if body == 1 { &la } else { &lb };
+            if let Some(l) = src.get(i) {
+                mixed.push_str(&tag(body, l));
+                mixed.push('\n');
+            }
+        }
+    }
+    let input = d.join("mixed.jsonl");
+    std::fs::write(&input, mixed).unwrap();
+    let (got, err) = stream_stdin(&input);
+    assert!(
+        err.contains("frames in 210, out 210, dropped 0"),
+        "stats: {err}"
+    );
+    assert!(err.contains("bodies started 2,"), "{err}");
+    for (body, file) in [(1, &a), (2, &b)] {
+        let prefix = format!("{{\"body\":{body},");
+        let mine: Vec<String> = got
+            .iter()
+            .filter_map(|l| l.strip_prefix(&prefix).map(|rest| format!("{{{rest}")))
+            .collect();
+        assert_same(&mine, &refined(file));
+    }
+}
+
+/// Waits for a child to exit, at most `limit`, killing it after that.
+fn wait_bounded(child: &mut Child, limit: Duration) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < limit {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status.success();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    false
+}
+
+#[test]
+fn udp_stream_equals_offline_refine() {
+    let d = tmp("udp");
+    let input = fixture(&d, "rec", 3, 120);
+    let want = refined(&input);
+    let frames = lines(&input);
+
+    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    rx.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let out_port = rx.local_addr().unwrap().port();
+    let mut child = bin()
+        .args([
+            "stream",
+            "--method",
+            "kalman-cv",
+            "--stats",
+            "--idle-exit",
+            "2",
+            "--input",
+            "udp://127.0.0.1:0",
+            "--output",
+        ])
+        .arg(format!("udp://127.0.0.1:{out_port}"))
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    err.read_line(&mut first).unwrap();
+    let addr = first
+        .trim()
+        .strip_prefix("stream: listening on udp://")
+        .unwrap_or_else(|| panic!("no listening address: {first:?}"))
+        .to_string();
+    let rest = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = err.read_to_string(&mut s);
+        s
+    });
+
+    let n = frames.len();
+    let receiver = std::thread::spawn(move || {
+        let mut got = Vec::new();
+        let mut buf = vec![0u8; 1 << 16];
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while got.len() < n && Instant::now() < deadline {
+            if let Ok(len) = rx.recv(&mut buf) {
+                got.push(String::from_utf8(buf[..len].to_vec()).unwrap());
+            }
+        }
+        got
+    });
+    let tx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    for f in &frames {
+        tx.send_to(f.as_bytes(), &addr).unwrap();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let got = receiver.join().unwrap();
+    let ok = wait_bounded(&mut child, Duration::from_secs(20));
+    let stats = rest.join().unwrap();
+    assert!(ok, "stream did not exit cleanly: {stats}");
+    assert_same(&got, &want);
+    assert!(
+        stats.contains("frames in 120, out 120, dropped 0"),
+        "stats: {stats}"
+    );
+}
+
+#[test]
+fn bad_lines_are_counted_not_fatal() {
+    let d = tmp("bad");
+    let input = fixture(&d, "rec", 4, 30);
+    let mut text = std::fs::read_to_string(&input).unwrap();
+    text.push_str("{\"time\": 5.0, \"joints\": {\"Hed\": {\"pos\": [0, 0, 0]}}}\nnot json\n");
+    let bad = d.join("bad.jsonl");
+    std::fs::write(&bad, text).unwrap();
+    let (got, err) = stream_stdin(&bad);
+    assert_same(&got, &refined(&input));
+    assert!(
+        err.contains("frames in 32, out 30, dropped 2 (invalid 2,"),
+        "{err}"
+    );
+    assert!(err.contains("<stdin>:31") && err.contains("Hed"), "{err}");
+}
