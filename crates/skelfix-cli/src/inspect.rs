@@ -52,6 +52,7 @@ impl InputArgs {
             format,
             joint_map,
             bvh_unit_m: self.bvh_unit,
+            ..Default::default()
         })
     }
 }

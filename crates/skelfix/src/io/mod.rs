@@ -11,6 +11,11 @@
 //! | `kinect-json` | [`kinect_json`] SDK body frames (file or folder) | yes | |
 //! | `krajjat-tsv` | [`krajjat`] TSV with a key/value header | yes | |
 //! | `ntu` | [`ntu`] NTU RGB+D `.skeleton` | yes | |
+//! | `azure-kinect-csv` | [`azure_kinect`] k4abt `;`-separated export | yes | |
+//! | `azure-kinect-json` | [`azure_kinect`] k4abt offline_processor JSON | yes | |
+//! | `kinect-v1-csv` | [`kinect_v1`] Kinect v1 SDK `;`-separated skeletons | yes | |
+//! | `mediapipe` | [`mediapipe`] MediaPipe Pose world landmarks, JSON Lines | yes | |
+//! | `trc` | [`trc`] OpenSim / Pose2Sim marker trajectories | yes | yes |
 //!
 //! # Bad input
 //!
@@ -41,14 +46,18 @@
 //! full disk or a crash never leaves a partial file or destroys the previous output. A
 //! non-finite coordinate or time is refused before anything is written.
 
+pub mod azure_kinect;
 pub mod bvh;
 pub mod csv;
 pub mod joint_map;
 pub mod jsonl;
 pub mod kinect_json;
+pub mod kinect_v1;
 pub mod krajjat;
+pub mod mediapipe;
 pub mod ntu;
 pub mod text;
+pub mod trc;
 pub mod ui_prmd;
 
 pub use joint_map::JointMap;
@@ -70,6 +79,11 @@ pub enum Format {
     KinectJson,
     KrajjatTsv,
     Ntu,
+    AzureKinectCsv,
+    AzureKinectJson,
+    KinectV1Csv,
+    MediaPipe,
+    Trc,
 }
 
 impl Format {
@@ -83,12 +97,17 @@ impl Format {
             Format::KinectJson => "kinect-json",
             Format::KrajjatTsv => "krajjat-tsv",
             Format::Ntu => "ntu",
+            Format::AzureKinectCsv => "azure-kinect-csv",
+            Format::AzureKinectJson => "azure-kinect-json",
+            Format::KinectV1Csv => "kinect-v1-csv",
+            Format::MediaPipe => "mediapipe",
+            Format::Trc => "trc",
         }
     }
     pub fn from_id(id: &str) -> Option<Format> {
         Format::ALL.into_iter().find(|f| f.id() == id)
     }
-    pub const ALL: [Format; 8] = [
+    pub const ALL: [Format; 13] = [
         Format::Csv,
         Format::Jsonl,
         Format::UiPrmdKinect,
@@ -97,6 +116,11 @@ impl Format {
         Format::KinectJson,
         Format::KrajjatTsv,
         Format::Ntu,
+        Format::AzureKinectCsv,
+        Format::AzureKinectJson,
+        Format::KinectV1Csv,
+        Format::MediaPipe,
+        Format::Trc,
     ];
 }
 
@@ -109,6 +133,11 @@ pub struct ReadOptions {
     pub joint_map: Option<JointMap>,
     /// BVH only: metres per file unit (inferred from the skeleton's height when absent).
     pub bvh_unit_m: Option<f64>,
+    /// Azure Kinect (CSV, JSON) only: the body to read by id (default: the body seen in most
+    /// frames).
+    pub body_id: Option<u64>,
+    /// Formats without timestamps (Kinect v1 CSV) only: frames per second (default 30).
+    pub frame_rate_hz: Option<f64>,
 }
 
 /// Tells the format from the file name, then from the first bytes of its content.
@@ -128,17 +157,45 @@ pub fn detect(path: &Path) -> Result<Format> {
     if stem.ends_with(".skeleton") {
         return Ok(Format::Ntu);
     }
+    if stem.ends_with(".trc") {
+        return Ok(Format::Trc);
+    }
     if stem.ends_with(".tsv") {
         return Ok(Format::KrajjatTsv);
+    }
+    let jsonl_name = stem.ends_with(".jsonl") || stem.ends_with(".ndjson");
+    let text = read_text(path)?;
+    let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+    // `;`-separated exports that share the `.csv` name with the canonical CSV.
+    if first.contains(';') {
+        if kinect_v1::looks_like(first) {
+            return Ok(Format::KinectV1Csv);
+        }
+        if first.contains("PELVIS (") {
+            return Ok(Format::AzureKinectCsv);
+        }
     }
     if stem.ends_with(".csv") {
         return Ok(Format::Csv);
     }
-    if stem.ends_with(".jsonl") || stem.ends_with(".ndjson") {
+    if first.trim_start().starts_with('{')
+        && (first.contains("\"landmarks\"") || text.contains("\"left_shoulder\""))
+        && !text.contains("\"joint_names\"")
+    {
+        return Ok(Format::MediaPipe);
+    }
+    if jsonl_name {
         return Ok(Format::Jsonl);
     }
-    let text = read_text(path)?;
-    let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+    if text.trim_start().starts_with('{')
+        && text.contains("\"joint_names\"")
+        && text.contains("\"frames\"")
+    {
+        return Ok(Format::AzureKinectJson);
+    }
+    if first.trim_start().starts_with("PathFileType") {
+        return Ok(Format::Trc);
+    }
     let commas = first.split(',').count();
     if first.trim_start().starts_with('{') {
         // One SDK body frame per file vs. one skelfix frame per line.
@@ -196,6 +253,15 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Sequence> {
         Format::KinectJson => kinect_json::read(path),
         Format::KrajjatTsv => krajjat::read(path, opts.joint_map.as_ref()),
         Format::Ntu => ntu::read(path),
+        Format::AzureKinectCsv => {
+            azure_kinect::read_csv(path, opts.joint_map.as_ref(), opts.body_id)
+        }
+        Format::AzureKinectJson => {
+            azure_kinect::read_json(path, opts.joint_map.as_ref(), opts.body_id)
+        }
+        Format::KinectV1Csv => kinect_v1::read(path, opts.joint_map.as_ref(), opts.frame_rate_hz),
+        Format::MediaPipe => mediapipe::read(path),
+        Format::Trc => trc::read(path, opts.joint_map.as_ref()),
     }
 }
 
@@ -363,15 +429,21 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// Writes a sequence in a writable format, chosen by the file name (`.csv` or `.jsonl`).
+/// Writes a sequence in a writable format, chosen by the file name (`.csv`, `.jsonl` or
+/// `.trc`).
 pub fn write(path: &Path, seq: &Sequence) -> Result<()> {
     let name = path.to_string_lossy().to_ascii_lowercase();
     if name.ends_with(".jsonl") || name.ends_with(".ndjson") {
         jsonl::write(path, seq)
     } else if name.ends_with(".csv") {
         csv::write(path, seq)
+    } else if name.ends_with(".trc") {
+        trc::write(path, seq)
     } else {
-        Err(Error::format(path, "output must end in .csv or .jsonl"))
+        Err(Error::format(
+            path,
+            "output must end in .csv, .jsonl or .trc",
+        ))
     }
 }
 
@@ -405,7 +477,7 @@ mod tests {
 
     #[test]
     fn every_format_is_listed_once() {
-        assert_eq!(Format::ALL.len(), 8);
+        assert_eq!(Format::ALL.len(), 13);
         for f in Format::ALL {
             assert_eq!(Format::from_id(f.id()), Some(f));
         }
