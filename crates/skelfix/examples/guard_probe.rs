@@ -18,16 +18,30 @@ fn main() -> skelfix::Result<()> {
     let variants: Vec<(&str, GuardConfig)> = vec![
         ("default", GuardConfig::default()),
         (
-            "rmax 1.5",
+            "still off",
             GuardConfig {
-                jerk_ratio_max: 1.5,
+                still_speed_m_per_s: 0.0,
                 ..Default::default()
             },
         ),
         (
-            "rmax 1.25",
+            "still .15",
             GuardConfig {
-                jerk_ratio_max: 1.25,
+                still_speed_m_per_s: 0.15,
+                ..Default::default()
+            },
+        ),
+        (
+            "still .3",
+            GuardConfig {
+                still_speed_m_per_s: 0.3,
+                ..Default::default()
+            },
+        ),
+        (
+            "bones off",
+            GuardConfig {
+                fix_bone_lengths: false,
                 ..Default::default()
             },
         ),
@@ -94,7 +108,7 @@ fn main() -> skelfix::Result<()> {
             let raw = skelfix::io::read(std::path::Path::new(path), &Default::default())?;
             let raw = skelfix::refine::at_working_rate(&raw)?.unwrap_or(raw);
             let out = run(g.as_mut(), &raw)?;
-            if name == "full" {
+            if name == "never" {
                 let mut gg =
                     Guarded::new("g", trackers::kf(&model)?, safe()?, GuardConfig::default())?;
                 let mut c = Vec::new();
@@ -115,8 +129,10 @@ fn main() -> skelfix::Result<()> {
                 skelfix::metrics::inspect(&raw),
                 skelfix::metrics::inspect(&out),
             );
+            let nat = skelfix::metrics::naturalness::naturalness(&raw, &out);
             extra += &format!(
-                " | jerk {:.5}/{:.5} CV {:.3}/{:.3}",
+                " | still+ {:.1} jerk {:.5}/{:.5} CV {:.3}/{:.3}",
+                nat.still_added_motion_mm.unwrap_or(f64::NAN),
                 b.median_jerk_m_per_frame3.unwrap_or(f64::NAN),
                 a.median_jerk_m_per_frame3.unwrap_or(f64::NAN),
                 b.bone_length_cv_mean.unwrap_or(f64::NAN),

@@ -64,6 +64,11 @@ pub struct GuardConfig {
     pub max_correction_m: f64,
     /// Time constant of the jerk averages and of the confidence (s).
     pub gate_time_s: f64,
+    /// Below this averaged speed of the safe output (m/s) a joint counts as still and its
+    /// correction changes only with time constant `still_time_s`.
+    pub still_speed_m_per_s: f64,
+    /// Time constant of a still joint's correction (s).
+    pub still_time_s: f64,
     /// Seconds after a reset during which the learned output is trusted while the averages
     /// fill (the networks' start is not their steady state).
     pub warmup_s: f64,
@@ -88,6 +93,8 @@ impl Default for GuardConfig {
             max_correction_m: 0.12,
             gate_time_s: 0.5,
             warmup_s: 1.0,
+            still_speed_m_per_s: 0.15,
+            still_time_s: 1.0,
             bone_window_frames: 300,
             bone_tolerance: 0.03,
             gate: true,
@@ -121,6 +128,16 @@ impl GuardConfig {
         }
         if !(self.bone_tolerance.is_finite() && (0.0..1.0).contains(&self.bone_tolerance)) {
             return bad("bone_tolerance", self.bone_tolerance, "must be in [0, 1)");
+        }
+        if !(self.still_speed_m_per_s.is_finite() && self.still_speed_m_per_s >= 0.0) {
+            return bad(
+                "still_speed_m_per_s",
+                self.still_speed_m_per_s,
+                "must be >= 0",
+            );
+        }
+        if !(self.still_time_s.is_finite() && self.still_time_s > 0.0) {
+            return bad("still_time_s", self.still_time_s, "must be > 0");
         }
         if !(self.warmup_s.is_finite() && self.warmup_s >= 0.0) {
             return bad("warmup_s", self.warmup_s, "must be finite and >= 0");
@@ -174,6 +191,11 @@ struct JointGate {
     energy_safe: f64,
     confidence: f64,
     size_confidence: f64,
+    /// The blended correction `w (L - S)` as applied (m), the safe output a frame ago, and the
+    /// safe output's averaged speed (m/s).
+    correction: Option<Vec3>,
+    prev_safe: Option<Vec3>,
+    speed: f64,
     /// Whether the energies and the confidence have their first value yet.
     started: bool,
 }
@@ -187,6 +209,9 @@ impl Default for JointGate {
             energy_safe: 0.0,
             confidence: 1.0,
             size_confidence: 1.0,
+            correction: None,
+            prev_safe: None,
+            speed: 0.0,
             started: false,
         }
     }
@@ -341,8 +366,36 @@ impl Refiner for Guarded {
             } else {
                 1.0
             };
-            self.gates[i].confidence = w;
-            out.positions[i] = s + (l - s) * w;
+            let g = &mut self.gates[i];
+            g.confidence = w;
+            // A joint the safe filter holds still keeps its correction: the blended correction
+            // w (L - S) only follows slowly (time constant `still_time_s`) while the joint's
+            // filtered speed is below `still_speed_m_per_s`, so neither the network's jitter
+            // nor a changing confidence moves a still joint.
+            let speed = match g.prev_safe {
+                Some(p) => (s - p).norm() / dt,
+                None => 0.0,
+            };
+            g.prev_safe = Some(s);
+            g.speed += gain * (speed - g.speed);
+            let target = (l - s) * w;
+            // The time constant falls continuously from `still_time_s` at rest to 0 at
+            // `still_speed_m_per_s`, so a joint that starts moving takes up its correction
+            // smoothly instead of in one step.
+            let v0 = self.cfg.still_speed_m_per_s;
+            let tau = if v0 > 0.0 {
+                self.cfg.still_time_s * (1.0 - g.speed / v0).max(0.0).powi(2)
+            } else {
+                0.0
+            };
+            let k = match g.correction {
+                Some(_) if tau > 0.0 => 1.0 - (-dt / tau).exp(),
+                _ => 1.0,
+            };
+            let c = g.correction.unwrap_or(target);
+            let c = c + (target - c) * k;
+            g.correction = Some(c);
+            out.positions[i] = s + c;
         }
         // Extremities hang from their blended parents.
         for j in self.order {
