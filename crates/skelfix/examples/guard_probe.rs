@@ -16,39 +16,27 @@ fn main() -> skelfix::Result<()> {
     let safe =
         || BaselineConfig::new(&kalman::CV_FAMILY, &KalmanCvParams::default()).build("kalman-cv");
     let variants: Vec<(&str, GuardConfig)> = vec![
-        ("default", GuardConfig::default()),
+        ("local", GuardConfig::default()),
         (
-            "still off",
+            "chained",
             GuardConfig {
-                still_speed_m_per_s: 0.0,
+                bones_chained: true,
                 ..Default::default()
             },
         ),
         (
-            "still .15",
+            "chained .3",
             GuardConfig {
-                still_speed_m_per_s: 0.15,
-                ..Default::default()
-            },
-        ),
-        (
-            "still .3",
-            GuardConfig {
+                bones_chained: true,
                 still_speed_m_per_s: 0.3,
                 ..Default::default()
             },
         ),
         (
-            "bones off",
+            "chained tol.06",
             GuardConfig {
-                fix_bone_lengths: false,
-                ..Default::default()
-            },
-        ),
-        (
-            "no gate",
-            GuardConfig {
-                gate: false,
+                bones_chained: true,
+                bone_tolerance: 0.06,
                 ..Default::default()
             },
         ),

@@ -78,6 +78,9 @@ pub struct GuardConfig {
     /// mean length; 0.05: lengths within ±5% stay as they are, the rest are pulled to the
     /// nearest bound).
     pub bone_tolerance: f64,
+    /// Whether a corrected bone hangs from its parent as corrected (the lengths exact, a clamp
+    /// moving the whole subtree) or as blended (each clamp moving one joint; the default).
+    pub bones_chained: bool,
     /// Whether the confidence gate runs (off: the learned output everywhere, for ablations).
     pub gate: bool,
     /// Whether bone lengths are set from the recording (off: as blended, for ablations).
@@ -99,6 +102,7 @@ impl Default for GuardConfig {
             bone_tolerance: 0.03,
             gate: true,
             fix_bone_lengths: true,
+            bones_chained: false,
         }
     }
 }
@@ -439,7 +443,16 @@ impl Refiner for Guarded {
             } else {
                 v
             };
-            out.positions[i] = out.positions[p.index()] + dir;
+            // From the parent as blended, not as corrected: a clamped bone moves only its own
+            // end, never the joints below it (which a chained rebuild from SpineBase would
+            // move, adding motion to still hands and feet whenever a bone up the chain is
+            // clamped).
+            let base = if self.cfg.bones_chained {
+                out.positions[p.index()]
+            } else {
+                placed.positions[p.index()]
+            };
+            out.positions[i] = base + dir;
         }
         Ok(out)
     }
