@@ -1,0 +1,119 @@
+//! The settings of the guard around learned trackers ([`super::guarded`]): plain data with
+//! documented defaults, checked once by [`GuardConfig::check`].
+
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// The trajectory whose jerk the learned output's is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JerkReference {
+    /// The raw input: the learned output must be no jerkier than what came in.
+    Raw,
+    /// The safe filter's output (stricter).
+    Safe,
+}
+
+/// The guard's settings (plain data; checked by [`GuardConfig::check`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct GuardConfig {
+    /// Jerk ratio `r` at which the learned output is no longer trusted at all (> 1).
+    pub jerk_ratio_max: f64,
+    /// What the learned output's jerk is compared with.
+    pub jerk_reference: JerkReference,
+    /// Jerk floor ε (m/frame³): below it both are still and the ratio means nothing.
+    pub jerk_floor_m_per_frame3: f64,
+    /// Correction size `c_max` (m) up to which the learned output is fully trusted; none past
+    /// `2 c_max`.
+    pub max_correction_m: f64,
+    /// Time constant of the jerk averages and of the confidence (s).
+    pub gate_time_s: f64,
+    /// Below this averaged speed of the safe output (m/s) a joint counts as still and its
+    /// correction changes only with time constant `still_time_s`.
+    pub still_speed_m_per_s: f64,
+    /// Time constant of a still joint's correction (s).
+    pub still_time_s: f64,
+    /// Seconds after a reset during which the learned output is trusted while the averages
+    /// fill (the networks' start is not their steady state).
+    pub warmup_s: f64,
+    /// Frames over which the bone lengths are averaged.
+    pub bone_window_frames: usize,
+    /// Relative deviation from the running mean length a bone may keep (0: every bone at its
+    /// mean length; 0.05: lengths within ±5% stay as they are, the rest are pulled to the
+    /// nearest bound).
+    pub bone_tolerance: f64,
+    /// Whether a corrected bone hangs from its parent as corrected (the lengths exact, a clamp
+    /// moving the whole subtree) or as blended (each clamp moving one joint; the default).
+    pub bones_chained: bool,
+    /// Whether the confidence gate runs (off: the learned output everywhere, for ablations).
+    pub gate: bool,
+    /// Whether bone lengths are set from the recording (off: as blended, for ablations).
+    pub fix_bone_lengths: bool,
+}
+
+impl Default for GuardConfig {
+    fn default() -> Self {
+        GuardConfig {
+            jerk_ratio_max: 1.5,
+            jerk_reference: JerkReference::Safe,
+            jerk_floor_m_per_frame3: 2e-4,
+            max_correction_m: 0.12,
+            gate_time_s: 0.5,
+            warmup_s: 1.0,
+            still_speed_m_per_s: 0.15,
+            still_time_s: 1.0,
+            bone_window_frames: 300,
+            bone_tolerance: 0.03,
+            gate: true,
+            fix_bone_lengths: true,
+            bones_chained: false,
+        }
+    }
+}
+
+impl GuardConfig {
+    pub fn check(&self) -> Result<()> {
+        let bad = |field, v: f64, why: &str| Err(Error::config(field, v, why));
+        if !(self.jerk_ratio_max.is_finite() && self.jerk_ratio_max > 1.0) {
+            return bad(
+                "jerk_ratio_max",
+                self.jerk_ratio_max,
+                "must be finite and > 1",
+            );
+        }
+        if !(self.jerk_floor_m_per_frame3.is_finite() && self.jerk_floor_m_per_frame3 > 0.0) {
+            return bad(
+                "jerk_floor_m_per_frame3",
+                self.jerk_floor_m_per_frame3,
+                "must be > 0",
+            );
+        }
+        if !(self.max_correction_m.is_finite() && self.max_correction_m > 0.0) {
+            return bad("max_correction_m", self.max_correction_m, "must be > 0");
+        }
+        if !(self.gate_time_s.is_finite() && self.gate_time_s > 0.0) {
+            return bad("gate_time_s", self.gate_time_s, "must be > 0");
+        }
+        if !(self.bone_tolerance.is_finite() && (0.0..1.0).contains(&self.bone_tolerance)) {
+            return bad("bone_tolerance", self.bone_tolerance, "must be in [0, 1)");
+        }
+        if !(self.still_speed_m_per_s.is_finite() && self.still_speed_m_per_s >= 0.0) {
+            return bad(
+                "still_speed_m_per_s",
+                self.still_speed_m_per_s,
+                "must be >= 0",
+            );
+        }
+        if !(self.still_time_s.is_finite() && self.still_time_s > 0.0) {
+            return bad("still_time_s", self.still_time_s, "must be > 0");
+        }
+        if !(self.warmup_s.is_finite() && self.warmup_s >= 0.0) {
+            return bad("warmup_s", self.warmup_s, "must be finite and >= 0");
+        }
+        if self.bone_window_frames == 0 {
+            return bad("bone_window_frames", 0.0, "must be at least 1");
+        }
+        Ok(())
+    }
+}
