@@ -308,3 +308,36 @@ fn failed_writes_keep_the_previous_output() {
     assert_eq!(skelfix::io::csv::read(&out).unwrap().len(), 400);
     assert_eq!(files(&outdir), 1);
 }
+
+/// Numeric options are checked before they size anything: an absurd resampling rate (which
+/// used to abort trying to allocate 42 GB) and a non-finite sensor distance are errors naming
+/// the option.
+#[test]
+fn absurd_numeric_options_are_errors_naming_them() {
+    let d = tmp("numeric-options");
+    let input = write(&d, "in.csv", csv_text(30));
+    let out = d.join("out.csv");
+    for rate in ["1e9", "0", "nan", "-5"] {
+        let flag = format!("--rate={rate}");
+        let o = run(&[
+            "convert".as_ref(),
+            input.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+            flag.as_ref(),
+        ]);
+        assert_error(&format!("--rate {rate}"), &o, &["rate"]);
+        assert!(!out.exists(), "--rate {rate} wrote an output");
+    }
+    let o = run(&[
+        "simulate".as_ref(),
+        "--mocap".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--distance".as_ref(),
+        "nan".as_ref(),
+    ]);
+    assert_error("--distance nan", &o, &["distance"]);
+    assert!(!out.exists());
+}

@@ -28,6 +28,20 @@ impl Default for Placement {
 /// subject (facing the way the body faces in the first frame that shows it), looking
 /// horizontally at the subject's mean position.
 pub fn place_camera(world: &Sequence, p: &Placement) -> Result<Sequence> {
+    if !(p.distance_m.is_finite() && p.distance_m > 0.0 && p.distance_m <= 100.0) {
+        return Err(crate::Error::config(
+            "distance",
+            p.distance_m,
+            "must be in (0, 100] m",
+        ));
+    }
+    if !(p.height_m.is_finite() && p.height_m.abs() <= 100.0) {
+        return Err(crate::Error::config(
+            "height",
+            p.height_m,
+            "must be finite, within 100 m",
+        ));
+    }
     let mut floor = f64::INFINITY;
     let (mut centre, mut n) = (Vec3::ZERO, 0.0);
     for f in &world.frames {

@@ -35,11 +35,13 @@ impl Default for ResampleOptions {
 
 impl ResampleOptions {
     fn check(&self) -> Result<()> {
-        if !(self.rate.is_finite() && self.rate > 0.0) {
+        // No skeleton source runs above 1 kHz (optical mocap tops out near there); a higher
+        // rate is a typo, and at 1e6 Hz a minute would be 60 million frames.
+        if !(self.rate.is_finite() && self.rate > 0.0 && self.rate <= MAX_RATE_HZ) {
             return Err(Error::config(
                 "rate",
                 self.rate,
-                "must be a positive frame rate in Hz",
+                format!("must be a frame rate in (0, {MAX_RATE_HZ}] Hz"),
             ));
         }
         if !(self.max_gap.is_finite() && self.max_gap >= 0.0) {
@@ -52,6 +54,12 @@ impl ResampleOptions {
         Ok(())
     }
 }
+
+/// The highest output rate a resampling may ask for (Hz).
+pub const MAX_RATE_HZ: f64 = 1000.0;
+
+/// The most frames one resampling may produce: checked before anything is allocated.
+pub const MAX_OUTPUT_FRAMES: usize = 20_000_000;
 
 const LANCZOS_LOBES: f64 = 3.0;
 
@@ -80,7 +88,18 @@ pub fn resample(seq: &Sequence, opts: &ResampleOptions) -> Result<Sequence> {
         return Ok(Sequence::new(seq.joints, seq.source.clone()));
     };
     let dt = 1.0 / opts.rate;
-    let n = ((last.time - first.time) / dt + 1e-9).floor() as usize + 1;
+    let span = (last.time - first.time) / dt + 1e-9;
+    if !(span.is_finite() && span < MAX_OUTPUT_FRAMES as f64) {
+        return Err(Error::config(
+            "rate",
+            opts.rate,
+            format!(
+                "{:.0} s at this rate would be more than {MAX_OUTPUT_FRAMES} frames",
+                last.time - first.time
+            ),
+        ));
+    }
+    let n = span.floor() as usize + 1;
     let times: Vec<f64> = (0..n).map(|i| first.time + i as f64 * dt).collect();
     sample_at(seq, &times, opts)
 }
