@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split, UiPrmdConfig};
 use skelfix::simulator::demo::{write_synthetic, SyntheticConfig};
-use skelfix::training::drnn::{OptimizerConfig, Preset, TrainConfig, TrainProgress, Which};
+use skelfix::training::drnn::{OptimizerConfig, Preset, TrainConfig, Which};
 use skelfix::training::model_dir::train_into;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -27,29 +27,6 @@ pub struct DemoArgs {
     /// Seed of the synthetic subjects, motion and simulated errors.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-}
-
-/// A progress bar per network for [`train_into`]'s callback, with the losses as its message.
-pub fn training_progress() -> impl FnMut(&TrainProgress) {
-    let mut bars: Vec<(String, Progress)> = Vec::new();
-    move |p| {
-        if bars.last().map(|b| b.0.as_str()) != Some(p.network) {
-            bars.push((p.network.to_string(), Progress::new(p.network)));
-        }
-        let msg = format!(
-            "loss {} valid {} best {}",
-            if p.train_loss.is_finite() {
-                format!("{:.5}", p.train_loss)
-            } else {
-                "-".into()
-            },
-            p.valid_loss.map_or("-".into(), |v| format!("{v:.5}")),
-            p.best_valid_loss.map_or("-".into(), |v| format!("{v:.5}"))
-        );
-        if let Some((_, b)) = bars.last() {
-            b.update(p.iteration, p.max_iterations, &msg);
-        }
-    }
 }
 
 /// The `fast` preset; with `quick`, one epoch (or L-BFGS iteration) per network and no
@@ -116,7 +93,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         &ds,
         &train_config(a.quick),
         Which::All,
-        &mut training_progress(),
+        &mut crate::train::training_progress(),
     )?;
     println!(
         "trained in {:.0} s; wrote {}",

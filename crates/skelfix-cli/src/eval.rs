@@ -229,6 +229,20 @@ pub struct RefineArgs {
     pub opts: InputArgs,
 }
 
+/// Raw recordings named by their file names, for the cross-domain suite.
+pub fn read_recordings(paths: &[PathBuf]) -> Result<Vec<(String, skelfix::Sequence)>> {
+    paths
+        .iter()
+        .map(|p| {
+            let name = p
+                .file_name()
+                .and_then(|s| s.to_str())
+                .unwrap_or("recording");
+            Ok((name.to_string(), skelfix::io::read(p, &Default::default())?))
+        })
+        .collect()
+}
+
 /// `eval --suite` / `eval --recording`: the cross-domain suite.
 fn suite(
     a: &EvalArgs,
@@ -238,15 +252,7 @@ fn suite(
     ids: &[&str],
     knn: &SoftKnnConfig,
 ) -> Result<()> {
-    let mut recordings = Vec::new();
-    for p in &a.recording {
-        let name = p
-            .file_name()
-            .and_then(|s| s.to_str())
-            .unwrap_or("recording");
-        let seq = skelfix::io::read(p, &Default::default())?;
-        recordings.push((name.to_string(), seq));
-    }
+    let recordings = read_recordings(&a.recording)?;
     let inputs = SuiteInputs {
         dataset: if a.suite { ds } else { None },
         recordings,

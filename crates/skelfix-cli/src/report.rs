@@ -64,14 +64,8 @@ pub fn write_report(
     skeleton_exercises: usize,
     cross: Option<CrossDomain>,
 ) -> Result<()> {
-    let mut recordings = Vec::new();
-    for p in cross.iter().flat_map(|c| &c.recordings) {
-        let name = p
-            .file_name()
-            .and_then(|s| s.to_str())
-            .unwrap_or("recording");
-        recordings.push((name.to_string(), skelfix::io::read(p, &Default::default())?));
-    }
+    let paths = cross.as_ref().map_or(&[][..], |c| &c.recordings[..]);
+    let recordings = crate::eval::read_recordings(paths)?;
     let bar = Progress::new("report");
     let files = report::generate(
         ReportInputs {

@@ -291,7 +291,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
 fn transfer(t: TransferArgs) -> Result<()> {
     let ds =
         dataset::load(&t.dataset).with_context(|| format!("loading {}", t.dataset.display()))?;
-    let mut training = crate::demo::training_progress();
+    let mut training = crate::train::training_progress();
     let r = skelfix::experiment::transfer::transfer(
         TransferInputs {
             dataset: &ds,

@@ -8,7 +8,7 @@ use skelfix::refine::drnn::NetworkKind;
 use skelfix::refine::drnn::PdrnnRefiner;
 use skelfix::refine::drnn::RootEncoding;
 use skelfix::refine::PassThrough;
-use skelfix::training::drnn::{self, OptimizerConfig, Preset, TrainConfig, Which};
+use skelfix::training::drnn::{self, OptimizerConfig, Preset, TrainConfig, TrainProgress, Which};
 use skelfix::training::model_dir::train_into;
 use std::path::PathBuf;
 
@@ -53,6 +53,29 @@ pub struct TrainArgs {
     /// pDRNN pose encoding (default correction; absolute is the paper's; see the README).
     #[arg(long, value_enum)]
     pub root: Option<RootEncoding>,
+}
+
+/// A progress bar per network for [`train_into`]'s callback, with the losses as its message.
+pub fn training_progress() -> impl FnMut(&TrainProgress) {
+    let mut bars: Vec<(String, Progress)> = Vec::new();
+    move |p| {
+        if bars.last().map(|b| b.0.as_str()) != Some(p.network) {
+            bars.push((p.network.to_string(), Progress::new(p.network)));
+        }
+        let msg = format!(
+            "loss {} valid {} best {}",
+            if p.train_loss.is_finite() {
+                format!("{:.5}", p.train_loss)
+            } else {
+                "-".into()
+            },
+            p.valid_loss.map_or("-".into(), |v| format!("{v:.5}")),
+            p.best_valid_loss.map_or("-".into(), |v| format!("{v:.5}"))
+        );
+        if let Some((_, b)) = bars.last() {
+            b.update(p.iteration, p.max_iterations, &msg);
+        }
+    }
 }
 
 pub fn run(a: TrainArgs) -> Result<()> {
@@ -100,26 +123,8 @@ pub fn run(a: TrainArgs) -> Result<()> {
         ds.frames_in(Split::Test),
         cfg.preset
     );
-    let mut bars: Vec<(String, Progress)> = Vec::new();
     let started = std::time::Instant::now();
-    let model = train_into(&a.model, &ds, &cfg, which, &mut |p| {
-        if bars.last().map(|b| b.0.as_str()) != Some(p.network) {
-            bars.push((p.network.to_string(), Progress::new(p.network)));
-        }
-        let msg = format!(
-            "loss {} valid {} best {}",
-            if p.train_loss.is_finite() {
-                format!("{:.5}", p.train_loss)
-            } else {
-                "-".into()
-            },
-            p.valid_loss.map_or("-".into(), |v| format!("{v:.5}")),
-            p.best_valid_loss.map_or("-".into(), |v| format!("{v:.5}"))
-        );
-        if let Some((_, b)) = bars.last() {
-            b.update(p.iteration, p.max_iterations, &msg);
-        }
-    })?;
+    let model = train_into(&a.model, &ds, &cfg, which, &mut training_progress())?;
     println!(
         "trained in {:.0} s; wrote {}",
         started.elapsed().as_secs_f64(),

@@ -18,16 +18,20 @@
 //! 2. **Size confidence** per joint: with `c = |L - S|` (m), `w_size = clamp((2 c_max - c) /
 //!    c_max, 0, 1)`, averaged over `gate_time_s`: corrections far beyond training's are not
 //!    trusted.
-//! 3. **Blend**: `p = S + w_body w_size (L - S)` for the 16 joints the networks refine. The
-//!    weights change slowly: a fast change of `w` would itself move the joint by `Δw |L - S|`.
+//! 3. **Blend**: `p = S + c` for the 16 joints the networks refine, with the correction `c`
+//!    following `w_body w_size (L - S)`: at once for a moving joint, with a time constant of
+//!    `still_time_s` for a joint the safe filter holds still, fading out by
+//!    `still_speed_m_per_s`. The weights change slowly: a fast change of `w` would itself move
+//!    the joint by `Δw |L - S|`.
 //! 4. **All 25 joints consistent**: a joint outside the 16 (head, hands, feet, tips, thumbs)
 //!    hangs from its blended parent by its safe-filtered bone vector, `p_c = p_parent + (S_c -
 //!    S_parent)`, so it follows its refined parent rigidly instead of stretching the bone.
 //! 5. **Bone lengths from the recording itself**: each bone's running mean length over the
 //!    frames so far where both ends were tracked (cumulative for `bone_window_frames`, then a
 //!    moving average over as many); a bone further than `bone_tolerance` from it is pulled to
-//!    the nearest bound, rebuilding the tree from SpineBase outward with each bone's direction
-//!    kept. The lengths are this person's, not the training subjects'.
+//!    the nearest bound along its own direction, from its parent as blended (so a clamp moves
+//!    one joint, not the subtree below it; `bones_chained` rebuilds from SpineBase instead).
+//!    The lengths are this person's, not the training subjects'.
 //!
 //! Joints the input lacks in a frame are not tracked in the output either. The defaults were
 //! chosen with `cargo run --release -p skelfix --example guard_probe -- DATASET MODEL REC`

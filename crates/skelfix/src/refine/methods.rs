@@ -255,10 +255,11 @@ pub fn ids() -> Vec<&'static str> {
 
 /// The filter family named `filter` (`holt`, `one_euro`, ...), for reading a config back.
 pub fn family(filter: &str) -> Option<&'static baselines::Family> {
-    METHODS.iter().find_map(|m| match m.build {
-        Build::Baseline(c) | Build::Tuned(c) if c().family().filter == filter => Some(c().family()),
-        _ => None,
-    })
+    METHODS
+        .iter()
+        .filter_map(Method::baseline_config)
+        .map(|c| c.family())
+        .find(|f| f.filter == filter)
 }
 
 /// What building a method may need: a paired dataset (to tune on), a trained model with its
