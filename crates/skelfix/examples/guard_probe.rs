@@ -1,137 +1,180 @@
-//! Ablations of the guard on a paired dataset's test split: which part costs or buys what.
-//! `cargo run --release -p skelfix --example guard_probe -- DATASET MODEL`
+//! Ablations of the guard, judged as the cross-domain suite judges methods: UI-PRMD's test
+//! split, the simulated domain sweeps and raw recordings from other sources, per variant.
+//! `cargo run --release -p skelfix --example guard_probe -- DATASET MODEL|shipped REC...`
+//! (`$(cat out/suite-args.txt)`-style `--recording` flags are accepted too). Prints one row a
+//! variant: test APE (mm) / AJE (m/frame³), worst sweep APE against raw, and the suite's
+//! worse-than-raw checks by kind with the mean still-joint added motion on the recordings.
 
-use skelfix::dataset::{self, Split};
-use skelfix::metrics::accuracy::Accumulator;
+use skelfix::dataset;
+use skelfix::experiment::suite::{run_suite, SuiteInputs};
 use skelfix::refine::baselines::{kalman, BaselineConfig, KalmanCvParams};
 use skelfix::refine::drnn::Model;
 use skelfix::refine::fusion::trackers;
-use skelfix::refine::guarded::{GuardConfig, Guarded};
-use skelfix::refine::{run, Refiner};
+use skelfix::refine::guarded::{BonePass, GuardConfig, Guarded};
+use skelfix::refine::Refiner;
+use skelfix::simulator::domain::standard_sweep;
 
-fn main() -> skelfix::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let ds = dataset::load(std::path::Path::new(&args[1]))?;
-    let model = Model::load(std::path::Path::new(&args[2]))?;
-    let safe =
-        || BaselineConfig::new(&kalman::CV_FAMILY, &KalmanCvParams::default()).build("kalman-cv");
-    let variants: Vec<(&str, GuardConfig)> = vec![
-        ("local", GuardConfig::default()),
+fn variants() -> Vec<(&'static str, GuardConfig)> {
+    let d = GuardConfig::default;
+    vec![
+        ("default", d()),
+        (
+            "no follow",
+            GuardConfig {
+                correction_follow: f64::INFINITY,
+                ..d()
+            },
+        ),
+        (
+            "follow .7",
+            GuardConfig {
+                correction_follow: 0.7,
+                ..d()
+            },
+        ),
+        (
+            "local",
+            GuardConfig {
+                bone_pass: BonePass::Local,
+                ..d()
+            },
+        ),
         (
             "chained",
             GuardConfig {
-                bones_chained: true,
-                ..Default::default()
+                bone_pass: BonePass::Chained,
+                ..d()
             },
         ),
         (
-            "chained .3",
+            "no bones",
             GuardConfig {
-                bones_chained: true,
-                still_speed_m_per_s: 0.3,
-                ..Default::default()
+                fix_bone_lengths: false,
+                ..d()
             },
         ),
         (
-            "chained tol.06",
+            "tol .03",
             GuardConfig {
-                bones_chained: true,
-                bone_tolerance: 0.06,
-                ..Default::default()
+                bone_tolerance: 0.03,
+                ..d()
             },
         ),
-    ];
-    {
-        let mut g = Guarded::new("g", trackers::kf(&model)?, safe()?, GuardConfig::default())?;
-        let mut sum = [0.0f64; 25];
-        let mut n = 0usize;
-        for r in ds.split(Split::Test) {
-            g.reset();
-            for f in &r.kinect.frames {
-                g.step(f)?;
-                for j in skelfix::skeleton::PAPER_JOINTS {
-                    sum[j.index()] += g.confidence(j);
-                }
-                n += 1;
-            }
-        }
-        for j in skelfix::skeleton::PAPER_JOINTS {
-            print!("{}={:.2} ", j.name(), sum[j.index()] / n as f64);
-        }
-        println!();
-        let mut bins = [(0.0f64, 0usize); 5];
-        for r in ds.split(Split::Test) {
-            g.reset();
-            for (t, f) in r.kinect.frames.iter().enumerate() {
-                g.step(f)?;
-                let b = match t {
-                    0..=9 => 0,
-                    10..=19 => 1,
-                    20..=39 => 2,
-                    40..=79 => 3,
-                    _ => 4,
-                };
-                bins[b].0 += g.body_confidence();
-                bins[b].1 += 1;
-            }
-        }
-        println!(
-            "body confidence by frame: {:?}",
-            bins.iter()
-                .map(|(s, n)| format!("{:.2} ({n})", s / *n as f64))
-                .collect::<Vec<_>>()
-        );
+        (
+            "previous",
+            GuardConfig {
+                bone_pass: BonePass::Local,
+                bone_tolerance: 0.03,
+                correction_follow: f64::INFINITY,
+                ..d()
+            },
+        ),
+    ]
+}
+
+fn main() -> skelfix::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let ds = dataset::load(std::path::Path::new(&args[0]))?;
+    let model = if args[1] == "shipped" {
+        Model::shipped()?
+    } else {
+        Model::load(std::path::Path::new(&args[1]))?
+    };
+    let mut recordings = Vec::new();
+    for p in args[2..].iter().filter(|a| *a != "--recording") {
+        let path = std::path::Path::new(p);
+        let name = path.file_name().and_then(|s| s.to_str()).unwrap_or(p);
+        recordings.push((
+            name.to_string(),
+            skelfix::io::read(path, &Default::default())?,
+        ));
     }
-    for (name, cfg) in variants {
-        let mut g: Box<dyn Refiner> =
-            Box::new(Guarded::new("g", trackers::kf(&model)?, safe()?, cfg)?);
-        let mut acc = Accumulator::default();
-        for r in ds.split(Split::Test) {
-            let est = run(g.as_mut(), &r.kinect)?;
-            acc.add(&est, &r.mocap, &[]);
-        }
-        let m = acc.finish();
-        let mut extra = String::new();
-        for path in &args[3..] {
-            let raw = skelfix::io::read(std::path::Path::new(path), &Default::default())?;
-            let raw = skelfix::refine::at_working_rate(&raw)?.unwrap_or(raw);
-            let out = run(g.as_mut(), &raw)?;
-            if name == "never" {
-                let mut gg =
-                    Guarded::new("g", trackers::kf(&model)?, safe()?, GuardConfig::default())?;
-                let mut c = Vec::new();
-                for f in &raw.frames {
-                    gg.step(f)?;
-                    c.push(gg.body_confidence());
-                }
-                let n = c.len();
-                c.sort_by(f64::total_cmp);
-                println!(
-                    "body confidence on {path}: p10 {:.2} p50 {:.2} p90 {:.2}",
-                    c[n / 10],
-                    c[n / 2],
-                    c[9 * n / 10]
-                );
+    let sweep = if std::env::var_os("PROBE_NO_SWEEP").is_some() {
+        Vec::new()
+    } else {
+        standard_sweep()
+    };
+    if let Some(v) = std::env::var_os("PROBE_JOINTS") {
+        // Per joint, the still-joint added motion of one variant pooled over the recordings:
+        // where the motion comes from.
+        let v = v.to_string_lossy().to_string();
+        let cfg = variants().into_iter().find(|x| x.0 == v).map(|x| x.1);
+        let safe = BaselineConfig::new(&kalman::CV_FAMILY, &KalmanCvParams::default())
+            .build("kalman-cv")?;
+        let mut g = Guarded::new("g", trackers::kf(&model)?, safe, cfg.unwrap_or_default())?;
+        for j in skelfix::skeleton::JointId::ALL {
+            let mut acc = skelfix::metrics::naturalness::NaturalnessAccumulator::default();
+            for (_, raw) in &recordings {
+                let input = skelfix::refine::at_working_rate(raw)?.unwrap_or(raw.clone());
+                let mut out = skelfix::refine::run(&mut g, &input)?;
+                let mut r = raw.clone();
+                r.joints = skelfix::skeleton::JointMask::of(&[j]);
+                out.joints = r.joints;
+                acc.add(&r, &out);
             }
-            let (a, b) = (
-                skelfix::metrics::inspect(&raw),
-                skelfix::metrics::inspect(&out),
-            );
-            let nat = skelfix::metrics::naturalness::naturalness(&raw, &out);
-            extra += &format!(
-                " | still+ {:.1} jerk {:.5}/{:.5} CV {:.3}/{:.3}",
-                nat.still_added_motion_mm.unwrap_or(f64::NAN),
-                b.median_jerk_m_per_frame3.unwrap_or(f64::NAN),
-                a.median_jerk_m_per_frame3.unwrap_or(f64::NAN),
-                b.bone_length_cv_mean.unwrap_or(f64::NAN),
-                a.bone_length_cv_mean.unwrap_or(f64::NAN)
+            let n = acc.finish();
+            println!(
+                "{:<14} windows {:>6} added {:>6.2} mm (raw rms {:.2})",
+                j.name(),
+                n.still_windows,
+                n.still_added_motion_mm.unwrap_or(f64::NAN),
+                n.still_raw_rms_mm.unwrap_or(f64::NAN)
             );
         }
+        return Ok(());
+    }
+    let inputs = SuiteInputs {
+        dataset: Some(&ds),
+        recordings,
+        sweep,
+        sim: Default::default(),
+        seed: 7,
+        max_sweep_reps: 20,
+    };
+    let variants = variants();
+    let names: Vec<&str> = variants.iter().map(|v| v.0).collect();
+    let safe =
+        || BaselineConfig::new(&kalman::CV_FAMILY, &KalmanCvParams::default()).build("kalman-cv");
+    let mut build = |id: &str| -> skelfix::Result<Box<dyn Refiner>> {
+        let cfg = variants.iter().find(|v| v.0 == id).map(|v| v.1.clone());
+        Ok(Box::new(Guarded::new(
+            id,
+            trackers::kf(&model)?,
+            safe()?,
+            cfg.unwrap_or_default(),
+        )?))
+    };
+    let report = run_suite(&inputs, &names, &mut build, &mut |_| {})?;
+    println!(
+        "{:<10} {:>8} {:>8} {:>14} {:>5} {:>5} {:>6} {:>7}",
+        "variant", "APE mm", "AJE", "sweep/raw max", "jerk", "CV", "still", "still+"
+    );
+    for m in &report.methods {
+        let count = |k: &str| m.worse_than_raw.iter().filter(|w| w.contains(k)).count();
+        let still: Vec<f64> = m
+            .recordings
+            .iter()
+            .filter_map(|r| r.method.still_added_motion_mm)
+            .collect();
+        let sweep_ratio = m
+            .sweep
+            .iter()
+            .map(|s| s.method_ape_m / s.raw_ape_m)
+            .fold(f64::NAN, f64::max);
+        let (ape, aje) = m
+            .ui_prmd
+            .as_ref()
+            .map_or((f64::NAN, f64::NAN), |u| (u.ape_m, u.aje_m_per_frame3));
         println!(
-            "{name:<10} APE {:.1} mm  AJE {:.5}  bone CV {:.4}{extra}",
-            m.ape_m * 1e3,
-            m.aje_m_per_frame3,
-            m.bone_length_cv
+            "{:<10} {:>8.1} {:>8.5} {:>14.3} {:>5} {:>5} {:>6} {:>7.2}",
+            m.method,
+            ape * 1e3,
+            aje,
+            sweep_ratio,
+            count("jerk median"),
+            count("bone-length CV"),
+            count("still-joint"),
+            still.iter().sum::<f64>() / still.len().max(1) as f64
         );
     }
     Ok(())

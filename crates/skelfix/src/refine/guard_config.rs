@@ -1,6 +1,7 @@
 //! The settings of the guard around learned trackers ([`super::guarded`]): plain data with
 //! documented defaults, checked once by [`GuardConfig::check`].
 
+pub use super::guard_bones::BonePass;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +35,15 @@ pub struct GuardConfig {
     pub still_speed_m_per_s: f64,
     /// Time constant of a still joint's correction (s).
     pub still_time_s: f64,
+    /// How much of the safe output's own displacement a joint's correction may change by in
+    /// a step (dimensionless, >= 0): `|Δc| <= follow |ΔS| + drift dt`. A joint that does not
+    /// move cannot have its correction move it (the network's correction of a still leg
+    /// changes whenever the arms move); a moving joint takes up its correction as fast as it
+    /// moves. `f64::INFINITY` turns the limit off.
+    pub correction_follow: f64,
+    /// The change a correction may make per second whatever the joint does (m/s), so a
+    /// still joint's correction still converges, slowly, on the network's.
+    pub correction_drift_m_per_s: f64,
     /// Seconds after a reset during which the learned output is trusted while the averages
     /// fill (the networks' start is not their steady state).
     pub warmup_s: f64,
@@ -43,9 +53,8 @@ pub struct GuardConfig {
     /// mean length; 0.05: lengths within ±5% stay as they are, the rest are pulled to the
     /// nearest bound).
     pub bone_tolerance: f64,
-    /// Whether a corrected bone hangs from its parent as corrected (the lengths exact, a clamp
-    /// moving the whole subtree) or as blended (each clamp moving one joint; the default).
-    pub bones_chained: bool,
+    /// How the bone lengths are imposed ([`BonePass`]).
+    pub bone_pass: BonePass,
     /// Whether the confidence gate runs (off: the learned output everywhere, for ablations).
     pub gate: bool,
     /// Whether bone lengths are set from the recording (off: as blended, for ablations).
@@ -63,11 +72,13 @@ impl Default for GuardConfig {
             warmup_s: 1.0,
             still_speed_m_per_s: 0.15,
             still_time_s: 1.0,
+            correction_follow: 1.0,
+            correction_drift_m_per_s: 0.002,
             bone_window_frames: 300,
-            bone_tolerance: 0.03,
+            bone_tolerance: 0.05,
             gate: true,
             fix_bone_lengths: true,
-            bones_chained: false,
+            bone_pass: BonePass::Relaxed,
         }
     }
 }
@@ -107,6 +118,20 @@ impl GuardConfig {
         }
         if !(self.still_time_s.is_finite() && self.still_time_s > 0.0) {
             return bad("still_time_s", self.still_time_s, "must be > 0");
+        }
+        if self.correction_follow.is_nan() || self.correction_follow < 0.0 {
+            return bad(
+                "correction_follow",
+                self.correction_follow,
+                "must be >= 0 (infinite: no limit)",
+            );
+        }
+        if !(self.correction_drift_m_per_s.is_finite() && self.correction_drift_m_per_s >= 0.0) {
+            return bad(
+                "correction_drift_m_per_s",
+                self.correction_drift_m_per_s,
+                "must be finite and >= 0",
+            );
         }
         if !(self.warmup_s.is_finite() && self.warmup_s >= 0.0) {
             return bad("warmup_s", self.warmup_s, "must be finite and >= 0");

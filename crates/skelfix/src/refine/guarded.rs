@@ -22,27 +22,33 @@
 //!    following `w_body w_size (L - S)`: at once for a moving joint, with a time constant of
 //!    `still_time_s` for a joint the safe filter holds still, fading out by
 //!    `still_speed_m_per_s`. The weights change slowly: a fast change of `w` would itself move
-//!    the joint by `Δw |L - S|`.
+//!    the joint by `Δw |L - S|`. And a correction may change per step by at most
+//!    `correction_follow |ΔS| + correction_drift dt`, as much as the joint itself moved: the
+//!    networks' correction of a standing leg changes whenever the arms move (a still ankle
+//!    moved 5.9 mm more than raw on the Kinect v1 recordings without this bound, 1.1 mm with
+//!    it and the relaxed bone pass).
 //! 4. **All 25 joints consistent**: a joint outside the 16 (head, hands, feet, tips, thumbs)
 //!    hangs from its blended parent by its safe-filtered bone vector, `p_c = p_parent + (S_c -
 //!    S_parent)`, so it follows its refined parent rigidly instead of stretching the bone.
-//! 5. **Bone lengths from the recording itself**: each bone's running mean length over the
-//!    frames so far where both ends were tracked (cumulative for `bone_window_frames`, then a
-//!    moving average over as many); a bone further than `bone_tolerance` from it is pulled to
-//!    the nearest bound along its own direction, from its parent as blended (so a clamp moves
-//!    one joint, not the subtree below it; `bones_chained` rebuilds from SpineBase instead).
-//!    The lengths are this person's, not the training subjects'.
+//! 5. **Bone lengths from the recording itself** ([`super::guard_bones`]): each bone's running
+//!    mean length over the frames so far where both ends were tracked (cumulative for
+//!    `bone_window_frames`, then a moving average over as many); a bone further than
+//!    `bone_tolerance` from it is brought back by position-based relaxation in which a joint
+//!    the safe filter holds still is an anchor and the moving end takes the correction. The
+//!    lengths are this person's, not the training subjects'.
 //!
 //! Joints the input lacks in a frame are not tracked in the output either. The defaults were
-//! chosen with `cargo run --release -p skelfix --example guard_probe -- DATASET MODEL REC`
-//! (UI-PRMD test split and the Krajjat recording; numbers in the README).
+//! chosen with `cargo run --release -p skelfix --example guard_probe -- DATASET shipped REC...`
+//! (the cross-domain suite per variant: UI-PRMD's test split, the sweeps and every raw
+//! recording in ../shared/data; numbers in the README).
 
 use crate::refine::drnn::Model;
+use crate::refine::guard_bones::BoneLengths;
 use crate::refine::Refiner;
-use crate::skeleton::{Frame, JointId, TrackingState, N_JOINTS, PAPER_JOINTS};
+use crate::skeleton::{Frame, JointId, N_JOINTS, PAPER_JOINTS};
 use crate::{Result, Vec3};
 
-pub use super::guard_config::{GuardConfig, JerkReference};
+pub use super::guard_config::{BonePass, GuardConfig, JerkReference};
 
 /// Joints in an order where every parent comes before its children (SpineBase first).
 fn topological_order() -> [JointId; N_JOINTS] {
@@ -91,6 +97,7 @@ struct JointGate {
     correction: Option<Vec3>,
     prev_safe: Option<Vec3>,
     speed: f64,
+    mobility: f64,
     /// Whether the energies and the confidence have their first value yet.
     started: bool,
 }
@@ -107,6 +114,7 @@ impl Default for JointGate {
             correction: None,
             prev_safe: None,
             speed: 0.0,
+            mobility: 0.0,
             started: false,
         }
     }
@@ -121,8 +129,8 @@ pub struct Guarded {
     order: [JointId; N_JOINTS],
     refined: [bool; N_JOINTS],
     gates: [JointGate; N_JOINTS],
-    /// Running mean bone length (m) from each joint to its parent, and frames counted.
-    bone: [(f64, usize); N_JOINTS],
+    /// Step 5: the bone lengths learned from the recording and the pass imposing them.
+    bones: BoneLengths,
     last_time: Option<f64>,
     /// The body-wide confidence from the jerk ratio, and whether it has a value yet.
     body_confidence: f64,
@@ -142,15 +150,16 @@ impl Guarded {
         for j in PAPER_JOINTS {
             refined[j.index()] = true;
         }
+        let bones = BoneLengths::new(cfg.bone_window_frames, cfg.bone_tolerance, cfg.bone_pass);
         Ok(Guarded {
             id: id.to_string(),
+            bones,
             learned,
             safe,
             cfg,
             order: topological_order(),
             refined,
             gates: [JointGate::default(); N_JOINTS],
-            bone: [(0.0, 0); N_JOINTS],
             last_time: None,
             body_confidence: 1.0,
             elapsed_s: 0.0,
@@ -174,7 +183,7 @@ impl Refiner for Guarded {
         self.learned.reset();
         self.safe.reset();
         self.gates = [JointGate::default(); N_JOINTS];
-        self.bone = [(0.0, 0); N_JOINTS];
+        self.bones.reset();
         self.last_time = None;
         self.body_confidence = 1.0;
         self.elapsed_s = 0.0;
@@ -272,6 +281,7 @@ impl Refiner for Guarded {
                 None => 0.0,
             };
             g.prev_safe = Some(s);
+
             g.speed += gain * (speed - g.speed);
             let target = (l - s) * w;
             // The time constant falls continuously from `still_time_s` at rest to 0 at
@@ -287,8 +297,26 @@ impl Refiner for Guarded {
                 Some(_) if tau > 0.0 => 1.0 - (-dt / tau).exp(),
                 _ => 1.0,
             };
-            let c = g.correction.unwrap_or(target);
-            let c = c + (target - c) * k;
+            let c = match g.correction {
+                Some(c) => {
+                    let step = (target - c) * k;
+                    // The change is bounded by how far the joint itself moved (see
+                    // `correction_follow`): no motion in, no motion added.
+                    let limit = if self.cfg.correction_follow.is_finite() {
+                        self.cfg.correction_follow * speed * dt
+                            + self.cfg.correction_drift_m_per_s * dt
+                    } else {
+                        f64::INFINITY
+                    };
+                    let n = step.norm();
+                    if !limit.is_finite() {
+                        c + step
+                    } else {
+                        c + if n > limit { step * (limit / n) } else { step }
+                    }
+                }
+                None => target,
+            };
             g.correction = Some(c);
             out.positions[i] = s + c;
         }
@@ -299,6 +327,11 @@ impl Refiner for Guarded {
                 continue;
             }
             let s = safe.positions[i];
+            let g = &mut self.gates[i];
+            if let Some(p) = g.prev_safe {
+                g.speed += gain * ((s - p).norm() / dt - g.speed);
+            }
+            g.prev_safe = Some(s);
             out.positions[i] = match j.parent() {
                 Some(p) if out.state(p).has_position() => {
                     out.positions[p.index()] + (s - safe.positions[p.index()])
@@ -309,43 +342,20 @@ impl Refiner for Guarded {
         if !self.cfg.fix_bone_lengths {
             return Ok(out);
         }
-        // Bone lengths: learn from frames where both ends are really tracked, then impose.
-        let placed = out;
-        for j in self.order {
-            let i = j.index();
-            let Some(p) = j.parent() else { continue };
-            if !(placed.state(j).has_position() && placed.state(p).has_position()) {
-                continue;
+        // Mobility for the relaxed bone pass: 0 while the safe filter holds a joint still,
+        // rising with the square of its averaged speed to 1 at `still_speed_m_per_s`, itself
+        // averaged over `gate_time_s` so the share of a bone's correction each end takes does
+        // not flicker with the speed's noise.
+        let v0 = self.cfg.still_speed_m_per_s;
+        let mut mobility = [1.0; N_JOINTS];
+        for (m, g) in mobility.iter_mut().zip(self.gates.iter_mut()) {
+            if v0 > 0.0 {
+                let now = (g.speed / v0).min(1.0).powi(2);
+                g.mobility += gain * (now - g.mobility);
+                *m = g.mobility;
             }
-            let v = placed.positions[i] - placed.positions[p.index()];
-            let len = v.norm();
-            if frame.state(j) == TrackingState::Tracked && frame.state(p) == TrackingState::Tracked
-            {
-                let (mean, n) = &mut self.bone[i];
-                *n += 1;
-                let k = (*n).min(self.cfg.bone_window_frames) as f64;
-                *mean += (len - *mean) / k;
-            }
-            let (mean, n) = self.bone[i];
-            let tol = self.cfg.bone_tolerance;
-            let target = len.clamp(mean * (1.0 - tol), mean * (1.0 + tol));
-            let dir = if n > 0 && len > 1e-9 {
-                v * (target / len)
-            } else {
-                v
-            };
-            // From the parent as blended, not as corrected: a clamped bone moves only its own
-            // end, never the joints below it (which a chained rebuild from SpineBase would
-            // move, adding motion to still hands and feet whenever a bone up the chain is
-            // clamped).
-            let base = if self.cfg.bones_chained {
-                out.positions[p.index()]
-            } else {
-                placed.positions[p.index()]
-            };
-            out.positions[i] = base + dir;
         }
-        Ok(out)
+        Ok(self.bones.impose(frame, &out, &self.order, &mobility))
     }
 }
 
@@ -383,6 +393,7 @@ mod tests {
     use super::*;
     use crate::refine::baselines::tests::noisy_sequence;
     use crate::refine::methods::{self, BuildInputs};
+    use crate::skeleton::TrackingState;
 
     fn kalman() -> Box<dyn Refiner> {
         let knn = Default::default();
@@ -410,7 +421,12 @@ mod tests {
     #[test]
     fn jittery_learned_output_is_not_trusted_and_bones_keep_their_length() {
         let input = noisy_sequence(200, 5);
-        let cfg = GuardConfig::default();
+        // The chained pass holds every bone within tolerance of its running mean (the relaxed
+        // default leaves a bone with still ends as it is; guard_bones' tests cover it).
+        let cfg = GuardConfig {
+            bone_pass: BonePass::Chained,
+            ..Default::default()
+        };
         let tol = cfg.bone_tolerance;
         let mut g = Guarded::new(
             "g",
@@ -470,6 +486,64 @@ mod tests {
             g.step(f).unwrap();
         }
         assert!(g.confidence(JointId::KneeRight) > 0.9);
+    }
+
+    /// A "learned" tracker whose correction of every joint sways smoothly by 2 cm (as the
+    /// networks' correction of a standing leg does while the arms move).
+    struct Swaying;
+    impl Refiner for Swaying {
+        fn name(&self) -> &str {
+            "swaying"
+        }
+        fn reset(&mut self) {}
+        fn step(&mut self, f: &Frame) -> Result<Frame> {
+            let mut o = *f;
+            let sway = 0.02 * (std::f64::consts::TAU * 0.5 * f.time).sin();
+            for p in o.positions.iter_mut() {
+                *p += Vec3::new(sway, 0.0, 0.0);
+            }
+            Ok(o)
+        }
+    }
+
+    #[test]
+    fn a_still_body_stays_still_whatever_the_correction_does() {
+        // A body standing exactly still for 4 s: the safe filter holds it, so the correction
+        // may only drift by `correction_drift_m_per_s` (the first frame takes the correction
+        // as it is).
+        let cfg = GuardConfig::default();
+        let drift = cfg.correction_drift_m_per_s;
+        let mut still = noisy_sequence(1, 0)[0];
+        let mut g = Guarded::new("g", Box::new(Swaying), kalman(), cfg).unwrap();
+        let mut first = None;
+        let mut moved = 0.0f64;
+        for t in 0..120 {
+            still.time = t as f64 / 30.0;
+            let y = g.step(&still).unwrap();
+            let p = y.position(JointId::KneeLeft);
+            let p0 = *first.get_or_insert(p);
+            moved = moved.max((p - p0).norm());
+        }
+        assert!(moved <= drift * 4.0 + 1e-9, "{moved}");
+        // Without the bound the sway comes through (the gate trusts a smooth correction).
+        let mut g = Guarded::new(
+            "g",
+            Box::new(Swaying),
+            kalman(),
+            GuardConfig {
+                correction_follow: f64::INFINITY,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for t in 0..120 {
+            still.time = t as f64 / 30.0;
+            let x = g.step(&still).unwrap().position(JointId::KneeLeft).x;
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+        assert!(hi - lo > 0.01, "{}", hi - lo);
     }
 
     #[test]

@@ -5,6 +5,7 @@
 pub mod baselines;
 pub mod drnn;
 pub mod fusion;
+pub mod guard_bones;
 pub mod guard_config;
 pub mod guarded;
 pub mod methods;
