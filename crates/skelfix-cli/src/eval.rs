@@ -28,10 +28,7 @@ pub fn fusion_data(
 
 /// The model in `dir`, or the one shipped inside the tool when none is given.
 pub fn load_model(dir: Option<&Path>) -> Result<Model> {
-    Ok(match dir {
-        Some(d) => Model::load(d)?,
-        None => Model::shipped()?,
-    })
+    Ok(Model::load_or_shipped(dir)?)
 }
 
 /// A method id, checked against the registry by clap (so `--help` lists them).
@@ -298,22 +295,11 @@ pub fn refine(a: RefineArgs) -> Result<()> {
     };
     let method = methods::get(&a.method)?;
     // A tracker needs a model (the shipped one unless --model), the soft-KNN ones its fusion
-    // data too; baselines need neither.
-    let model = match method.needs_model() {
-        true => Some(load_model(a.model.as_deref())?),
-        false => None,
-    };
-    let fusion = match (&a.model, &model, method.needs_fusion_data()) {
-        (Some(dir), Some(m), true) => Some(fusion_data(dir, m, ds.as_ref())?),
-        _ => None,
-    };
+    // data too; baselines need neither. The Python package loads through the same call.
+    let trained =
+        method.load_trained(a.model.as_deref(), ds.as_ref(), &mut |m| eprintln!("{m}"))?;
     let knn = SoftKnnConfig::default();
-    let built = method.build(BuildInputs {
-        dataset: ds.as_ref(),
-        model: model.as_ref(),
-        fusion: fusion.as_ref(),
-        knn: &knn,
-    })?;
+    let built = method.build(trained.inputs(ds.as_ref(), &knn))?;
     let (mut tracker, tuning) = (built.refiner, built.tuning);
     if let Some(t) = tuning {
         eprintln!("tuned parameters: {}", serde_json::to_string(&t.config)?);

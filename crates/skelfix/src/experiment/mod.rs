@@ -5,7 +5,7 @@ pub mod suite;
 pub mod transfer;
 
 use crate::dataset::{PairedDataset, Split};
-use crate::metrics::accuracy::{frame_errors, Accumulator, Metrics};
+use crate::metrics::accuracy::{frame_errors, worst_frames, Accumulator, Metrics};
 use crate::refine::baselines::{BaselineConfig, Tuning};
 use crate::refine::drnn::Model;
 use crate::refine::fusion::{FusionData, SoftKnnConfig};
@@ -71,12 +71,7 @@ pub fn evaluate(
         .iter()
         .map(|r| frame_errors(&r.kinect, &r.mocap))
         .collect();
-    let mut all: Vec<f64> = errs.iter().flatten().flatten().copied().collect();
-    let cut = crate::math::percentile(&mut all, 90.0).unwrap_or(f64::INFINITY);
-    let worst: Vec<Vec<bool>> = errs
-        .iter()
-        .map(|e| e.iter().map(|v| v.is_some_and(|v| v >= cut)).collect())
-        .collect();
+    let worst = worst_frames(&errs);
     let mut out = Vec::new();
     for (mi, id) in methods.iter().enumerate() {
         let method = methods::get(id)?;

@@ -77,7 +77,7 @@ pub const TRACKED_MIN: f64 = 0.5;
 pub const INFERRED_MIN: f64 = 0.1;
 
 /// A point with its tracking state, as derivations combine them.
-pub(crate) type Point = Option<(Vec3, TrackingState)>;
+pub type Point = Option<(Vec3, TrackingState)>;
 
 /// The mean of points, with the weakest state among them; `None` when any is missing.
 pub(crate) fn mean(points: &[Point]) -> Point {
@@ -216,14 +216,68 @@ fn landmark(path: &Path, line: usize, name: &str, v: &Value) -> Result<Point> {
         }
     }
     Ok(match (x, y, z) {
-        (Some(x), Some(y), Some(z)) => Some((Vec3::new(-x, -y, z), state_of(score))),
+        (Some(x), Some(y), Some(z)) => landmark_point(Vec3::new(x, y, z), score),
         _ => None,
     })
 }
 
+/// A landmark in MediaPipe's directions with its score `min(visibility, presence)`, as a point
+/// in Kinect v2 directions with its tracking state.
+pub fn landmark_point(p: Vec3, score: f64) -> Point {
+    Some((Vec3::new(-p.x, -p.y, p.z), state_of(score)))
+}
+
+/// The Kinect v2 frame at `time` made from MediaPipe's 33 landmarks (in [`LANDMARKS`] order,
+/// already in Kinect directions with their states: [`landmark_point`]), as the module docs
+/// describe: direct joints, hands from the knuckles, the spine, head and neck derived.
+pub fn kinect_frame(time: f64, lm: &[Point; 33]) -> Frame {
+    use JointId::*;
+    let at = |n: &str| LANDMARKS.iter().position(|x| *x == n).and_then(|k| lm[k]);
+    let mut f = Frame::at(time);
+    for (j, n) in [
+        (ShoulderLeft, "left_shoulder"),
+        (ShoulderRight, "right_shoulder"),
+        (ElbowLeft, "left_elbow"),
+        (ElbowRight, "right_elbow"),
+        (WristLeft, "left_wrist"),
+        (WristRight, "right_wrist"),
+        (HipLeft, "left_hip"),
+        (HipRight, "right_hip"),
+        (KneeLeft, "left_knee"),
+        (KneeRight, "right_knee"),
+        (AnkleLeft, "left_ankle"),
+        (AnkleRight, "right_ankle"),
+        (FootLeft, "left_foot_index"),
+        (FootRight, "right_foot_index"),
+        (ThumbLeft, "left_thumb"),
+        (ThumbRight, "right_thumb"),
+    ] {
+        put(&mut f, j, at(n));
+    }
+    put(
+        &mut f,
+        HandLeft,
+        mean(&[at("left_index"), at("left_pinky")]),
+    );
+    put(
+        &mut f,
+        HandRight,
+        mean(&[at("right_index"), at("right_pinky")]),
+    );
+    put(&mut f, SpineBase, mean(&[at("left_hip"), at("right_hip")]));
+    put(
+        &mut f,
+        SpineShoulder,
+        mean(&[at("left_shoulder"), at("right_shoulder")]),
+    );
+    let head = mean(&[at("left_ear"), at("right_ear")]).or_else(|| mean(&[at("nose")]));
+    put(&mut f, Head, head);
+    derive_spine_and_neck(&mut f);
+    f
+}
+
 /// In-memory twin of [`read`].
 pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
-    use JointId::*;
     let mut seq = Sequence::new(
         joint_mask(),
         SourceInfo {
@@ -304,48 +358,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
                 ))
             }
         }
-        let at = |n: &str| LANDMARKS.iter().position(|x| *x == n).and_then(|k| lm[k]);
-        let mut f = Frame::at(time);
-        for (j, n) in [
-            (ShoulderLeft, "left_shoulder"),
-            (ShoulderRight, "right_shoulder"),
-            (ElbowLeft, "left_elbow"),
-            (ElbowRight, "right_elbow"),
-            (WristLeft, "left_wrist"),
-            (WristRight, "right_wrist"),
-            (HipLeft, "left_hip"),
-            (HipRight, "right_hip"),
-            (KneeLeft, "left_knee"),
-            (KneeRight, "right_knee"),
-            (AnkleLeft, "left_ankle"),
-            (AnkleRight, "right_ankle"),
-            (FootLeft, "left_foot_index"),
-            (FootRight, "right_foot_index"),
-            (ThumbLeft, "left_thumb"),
-            (ThumbRight, "right_thumb"),
-        ] {
-            put(&mut f, j, at(n));
-        }
-        put(
-            &mut f,
-            HandLeft,
-            mean(&[at("left_index"), at("left_pinky")]),
-        );
-        put(
-            &mut f,
-            HandRight,
-            mean(&[at("right_index"), at("right_pinky")]),
-        );
-        put(&mut f, SpineBase, mean(&[at("left_hip"), at("right_hip")]));
-        put(
-            &mut f,
-            SpineShoulder,
-            mean(&[at("left_shoulder"), at("right_shoulder")]),
-        );
-        let head = mean(&[at("left_ear"), at("right_ear")]).or_else(|| mean(&[at("nose")]));
-        put(&mut f, Head, head);
-        derive_spine_and_neck(&mut f);
-        seq.frames.push(f);
+        seq.frames.push(kinect_frame(time, &lm));
     }
     if seq.frames.is_empty() {
         return Err(Error::format(path, "no frames (empty file)"));

@@ -17,6 +17,9 @@
 //! | `mediapipe` | [`mediapipe`] MediaPipe Pose world landmarks, JSON Lines | yes | |
 //! | `trc` | [`trc`] OpenSim / Pose2Sim marker trajectories | yes | yes |
 //!
+//! Data already in memory (a camera SDK's callback, a pose estimator's landmarks) become a
+//! [`Sequence`] through [`arrays`], with the same checks.
+//!
 //! # Bad input
 //!
 //! Nothing a file says is trusted before it is checked against the file itself: a count in a
@@ -46,6 +49,7 @@
 //! full disk or a crash never leaves a partial file or destroys the previous output. A
 //! non-finite coordinate or time is refused before anything is written.
 
+pub mod arrays;
 pub mod azure_kinect;
 pub mod bvh;
 pub mod csv;

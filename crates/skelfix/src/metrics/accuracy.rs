@@ -96,6 +96,40 @@ pub fn frame_errors(raw: &Sequence, truth: &Sequence) -> Vec<Option<f64>> {
         .collect()
 }
 
+/// Per repetition, the frames among the worst 10% by raw error over all repetitions together
+/// (at or above the 90th percentile of their [`frame_errors`]).
+pub fn worst_frames(errors: &[Vec<Option<f64>>]) -> Vec<Vec<bool>> {
+    let mut all: Vec<f64> = errors.iter().flatten().flatten().copied().collect();
+    let cut = crate::math::percentile(&mut all, 90.0).unwrap_or(f64::INFINITY);
+    errors
+        .iter()
+        .map(|e| e.iter().map(|v| v.is_some_and(|v| v >= cut)).collect())
+        .collect()
+}
+
+/// The metrics of one estimate against its reference, frame by frame (both must have the same
+/// number of frames), with the worst-frame measures on the 10% of frames where `raw` (the input
+/// the estimate was refined from, same frames) is worst; on the estimate's own worst frames
+/// when `raw` is `None`.
+pub fn compare(est: &Sequence, truth: &Sequence, raw: Option<&Sequence>) -> crate::Result<Metrics> {
+    for (what, s) in [("reference", truth), ("raw input", raw.unwrap_or(est))] {
+        if s.len() != est.len() {
+            return Err(crate::Error::Degenerate {
+                context: "comparing recordings",
+                message: format!(
+                    "the estimate has {} frames, the {what} {}: give the same frames",
+                    est.len(),
+                    s.len()
+                ),
+            });
+        }
+    }
+    let worst = worst_frames(&[frame_errors(raw.unwrap_or(est), truth)]);
+    let mut acc = Accumulator::default();
+    acc.add(est, truth, &worst[0]);
+    Ok(acc.finish())
+}
+
 /// Adds the Euclidean errors (m) of `est` against `truth` to `acc` (sum, count): frame by frame
 /// as far as the shorter goes, over the 16 paper joints, wherever both have the joint. Unlike
 /// [`Accumulator`], which takes only frames where all 16 are present on both sides. Several
@@ -287,6 +321,35 @@ mod tests {
         assert_eq!(m.accel_error_mm_per_frame2, 0.0);
         assert_eq!(m.pck_5cm, 1.0);
         assert!(m.jerk_error_histogram.iter().all(|h| *h == 0.0));
+    }
+
+    /// `compare` picks the worst frames from the raw input: an estimate wrong by 5 cm on the
+    /// last 10 frames only scores 5 cm there when raw is worst there too, 0 when raw is worst
+    /// elsewhere; mismatched frame counts are refused.
+    #[test]
+    fn compare_takes_the_worst_frames_from_raw() {
+        let truth = seq(|t, i| Vec3::new(0.01 * t as f64, 0.1 * i as f64, 2.0), 100);
+        let off = |from: usize, to: usize| {
+            seq(
+                move |t, i| {
+                    let e = if (from..to).contains(&t) { 0.05 } else { 0.0 };
+                    Vec3::new(0.01 * t as f64 + e, 0.1 * i as f64, 2.0)
+                },
+                100,
+            )
+        };
+        let est = off(90, 100);
+        let m = compare(&est, &truth, Some(&off(90, 100))).unwrap();
+        assert!((m.worst_frames_ape_m - 0.05).abs() < 1e-12, "{m:?}");
+        assert!((m.ape_m - 0.005).abs() < 1e-12);
+        let m = compare(&est, &truth, Some(&off(0, 10))).unwrap();
+        assert!(m.worst_frames_ape_m.abs() < 1e-12, "{m:?}");
+        let m = compare(&est, &truth, None).unwrap();
+        assert!((m.worst_frames_ape_m - 0.05).abs() < 1e-12, "{m:?}");
+        let e = compare(&est, &seq(|_, _| Vec3::ZERO, 99), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("100") && e.contains("99"), "{e}");
     }
 
     #[test]

@@ -353,6 +353,57 @@ impl Method {
     }
 }
 
+/// The trained parts a method needs to refine recordings outside an evaluation (`skelfix
+/// refine`, the Python package): none for raw and the classic filters.
+#[derive(Clone, Debug, Default)]
+pub struct Trained {
+    pub model: Option<Model>,
+    pub fusion: Option<FusionData>,
+}
+
+impl Trained {
+    /// The build inputs these give, with a paired dataset for tuning.
+    pub fn inputs<'a>(
+        &'a self,
+        dataset: Option<&'a PairedDataset>,
+        knn: &'a SoftKnnConfig,
+    ) -> BuildInputs<'a> {
+        BuildInputs {
+            dataset,
+            model: self.model.as_ref(),
+            fusion: self.fusion.as_ref(),
+            knn,
+        }
+    }
+}
+
+impl Method {
+    /// Loads what the method needs: a tracker the model in `model_dir` (the shipped one when
+    /// `None`); a soft-KNN tracker also the fusion data saved beside `model_dir`, fitted on
+    /// `dataset` and saved there when absent (`notice` is told before the fit). The shipped
+    /// model has no fusion data, so a soft-KNN tracker without `model_dir` fails to build,
+    /// saying so.
+    pub fn load_trained(
+        &self,
+        model_dir: Option<&std::path::Path>,
+        dataset: Option<&PairedDataset>,
+        notice: &mut dyn FnMut(&str),
+    ) -> Result<Trained> {
+        if !self.needs_model() {
+            return Ok(Trained::default());
+        }
+        let model = Model::load_or_shipped(model_dir)?;
+        let fusion = match (model_dir, self.needs_fusion_data()) {
+            (Some(dir), true) => Some(FusionData::load_or_fit(dir, &model, dataset, notice)?),
+            _ => None,
+        };
+        Ok(Trained {
+            model: Some(model),
+            fusion,
+        })
+    }
+}
+
 /// Builds method `id` (see [`Method::build`]).
 pub fn build(id: &str, inputs: BuildInputs<'_>) -> Result<Built> {
     get(id)?.build(inputs)

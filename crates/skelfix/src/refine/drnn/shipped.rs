@@ -23,6 +23,14 @@ impl Model {
             WEIGHTS,
         )
     }
+
+    /// The model in `dir`, or the shipped one when none is given.
+    pub fn load_or_shipped(dir: Option<&Path>) -> Result<Model> {
+        match dir {
+            Some(d) => Model::load(d),
+            None => Model::shipped(),
+        }
+    }
 }
 
 #[cfg(test)]
