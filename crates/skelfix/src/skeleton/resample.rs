@@ -139,6 +139,13 @@ pub fn sample_at(seq: &Sequence, times: &[f64], opts: &ResampleOptions) -> Resul
     Ok(out)
 }
 
+/// Two times closer than this are one instant (seconds). Times read from text are kept to the
+/// microsecond (the canonical CSV writes six decimals), so a regular grid computed from them
+/// meets its own samples up to half a microsecond off: 1.666667 s against 50/30 s. Without
+/// the slack, a joint sampled at such a time just before a gap, or at the last frame, found no
+/// second sample to interpolate with and was lost.
+const SAME_TIME_S: f64 = 1e-6;
+
 fn sample_joint(
     ts: &[f64],
     ps: &[Vec3],
@@ -147,11 +154,14 @@ fn sample_joint(
     opts: &ResampleOptions,
     filter: bool,
 ) -> Option<(Vec3, TrackingState)> {
-    // Bracket: last valid sample at or before t, first at or after.
+    // Bracket: last valid sample at or before t, first at or after; a sample within
+    // SAME_TIME_S of t is taken as it is.
     let hi = ts.partition_point(|&x| x < t);
-    let exact = hi < ts.len() && (ts[hi] - t).abs() < 1e-9;
-    let (lo, hi) = if exact {
+    let near = |k: usize| k < ts.len() && (ts[k] - t).abs() < SAME_TIME_S;
+    let (lo, hi) = if near(hi) {
         (hi, hi)
+    } else if hi > 0 && near(hi - 1) {
+        (hi - 1, hi - 1)
     } else {
         if hi == 0 || hi == ts.len() {
             return None;
@@ -241,6 +251,41 @@ mod tests {
             s.frames.push(f);
         }
         s
+    }
+
+    /// A 15 Hz recording with times rounded to the microsecond (as read from a CSV), taken to
+    /// 30 Hz and sampled back at its own times: every frame keeps the joint, at the frame
+    /// before a gap and at the last frame too, with the position it had.
+    #[test]
+    fn microsecond_times_survive_the_round_trip_through_a_grid() {
+        let mut s = Sequence::new(JointMask::of(&[JointId::WristLeft]), SourceInfo::default());
+        for i in 0..80 {
+            let t = (i as f64 / 15.0 * 1e6).round() / 1e6;
+            let mut f = Frame::at(t);
+            if !(26..31).contains(&i) {
+                f.set(
+                    JointId::WristLeft,
+                    Vec3::new(0.01 * i as f64, 0.0, 2.0),
+                    TrackingState::Tracked,
+                );
+            }
+            s.frames.push(f);
+        }
+        let opts = ResampleOptions {
+            rate: 30.0,
+            ..Default::default()
+        };
+        let grid = resample(&s, &opts).unwrap();
+        let times: Vec<f64> = s.frames.iter().map(|f| f.time).collect();
+        let back = sample_at(&grid, &times, &opts).unwrap();
+        for (i, (a, b)) in s.frames.iter().zip(&back.frames).enumerate() {
+            if let Some(p) = a.get(JointId::WristLeft) {
+                let q = b
+                    .get(JointId::WristLeft)
+                    .unwrap_or_else(|| panic!("frame {i} lost"));
+                assert!((p - q).norm() < 1e-9, "frame {i}: {p:?} -> {q:?}");
+            }
+        }
     }
 
     #[test]
