@@ -19,8 +19,38 @@ type StepOutput<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<u8>>);
 
 struct State {
     refiner: Box<dyn skelfix::refine::Refiner>,
-    /// Time of the last stepped frame since the last reset (seconds).
-    last_time: Option<f64>,
+    /// The clock of frames stepped without a time: the last given time (0 after a reset) and
+    /// the frames stepped since, so the k-th frame is at `anchor + k / 30` exactly rather
+    /// than at a sum of k rounded thirtieths.
+    anchor: f64,
+    since_anchor: u64,
+    /// No frame stepped since the last reset.
+    fresh: bool,
+}
+
+impl State {
+    fn clear_clock(&mut self) {
+        self.anchor = 0.0;
+        self.since_anchor = 0;
+        self.fresh = true;
+    }
+    /// The time of the next frame: `given`, or the working rate's next tick.
+    fn tick(&mut self, given: Option<f64>) -> f64 {
+        let fresh = std::mem::replace(&mut self.fresh, false);
+        match given {
+            Some(t) => {
+                self.anchor = t;
+                self.since_anchor = 0;
+                t
+            }
+            None => {
+                if !fresh {
+                    self.since_anchor += 1;
+                }
+                self.anchor + self.since_anchor as f64 / WORKING_RATE_HZ
+            }
+        }
+    }
 }
 
 /// A refinement method, built once (its model loaded once), for live loops and batches.
@@ -94,7 +124,9 @@ impl PyRefiner {
         Ok(PyRefiner {
             state: Mutex::new(State {
                 refiner,
-                last_time: None,
+                anchor: 0.0,
+                since_anchor: 0,
+                fresh: true,
             }),
             method: m.id,
             joints,
@@ -117,7 +149,7 @@ impl PyRefiner {
     fn reset(&self, py: Python<'_>) -> PyResult<()> {
         self.with_state(py, |s| {
             s.refiner.reset();
-            s.last_time = None;
+            s.clear_clock();
             Ok(())
         })
     }
@@ -190,11 +222,7 @@ impl PyRefiner {
             }
         }
         let out = self.with_state(py, |s| {
-            frame.time = time.unwrap_or(match s.last_time {
-                Some(t) => t + 1.0 / WORKING_RATE_HZ,
-                None => 0.0,
-            });
-            s.last_time = Some(frame.time);
+            frame.time = s.tick(time);
             s.refiner.step(&frame).map_err(to_py)
         })?;
         let mut pos = Vec::with_capacity(3 * n);
@@ -219,7 +247,7 @@ impl PyRefiner {
     pub(crate) fn refine(&self, py: Python<'_>, recording: &Recording) -> PyResult<Recording> {
         let seq = &recording.seq;
         let out = self.with_state(py, |s| {
-            s.last_time = None;
+            s.clear_clock();
             refine_recording(s.refiner.as_mut(), seq, OutputTimes::Input).map_err(to_py)
         })?;
         Ok(Recording { seq: out.0 })
