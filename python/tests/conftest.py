@@ -23,7 +23,7 @@ def cli() -> Path:
     if given:
         return Path(given)
     out = subprocess.run(
-        ["cargo", "build", "-q", "-p", "skelfix-cli", "--message-format=json"],
+        ["cargo", "build", "-q", "--locked", "-p", "skelfix-cli", "--message-format=json"],
         cwd=REPO,
         check=True,
         capture_output=True,
