@@ -13,6 +13,8 @@ mod simulate;
 mod stream;
 mod suite;
 mod train;
+mod view;
+mod ws;
 
 use clap::{Parser, Subcommand};
 
@@ -50,6 +52,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Refine a live multi-body stream: JSON Lines on stdin/stdout, UDP or OSC.
     Stream(stream::StreamArgs),
+    /// Write a self-contained HTML page that plays recordings (or a live stream) in 3-D.
+    View(view::ViewArgs),
     /// Simulate a Kinect from mocap; `calibrate` and `check` it against real pairs.
     Simulate(simulate::SimulateArgs),
     /// The whole pipeline with no data: synthetic motion, simulated Kinect, training, report.
@@ -90,6 +94,7 @@ fn main() {
         Command::Refine(a) => eval::refine(a),
         Command::Report(a) => report::run(a),
         Command::Stream(a) => stream::run(a),
+        Command::View(a) => view::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Demo(a) => demo::run(a),
     };

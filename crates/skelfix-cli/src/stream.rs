@@ -13,14 +13,20 @@
 //!   `/bodies/{id}/joints/{Joint}` with x, y, z (floats, metres) and the tracking state (int,
 //!   1 inferred, 2 tracked). A frame without a body id is body 0. As input, every bundle or
 //!   message group of one body id with a time is a frame.
+//! - `ws://HOST:PORT` (output only): a WebSocket server for browsers, one JSON line a message,
+//!   any number of clients; a slow client misses frames (counted) and holds back nothing. The
+//!   same port serves the live viewer page over HTTP (`http://HOST:PORT/`, see [`crate::ws`]).
 //!
 //! The input never waits for the output: refined frames go through a bounded queue
 //! (`--queue`) to a writer thread, and a frame that finds the queue full is dropped and
 //! counted (`--stats`, and a warning on stderr). Frames keep their times (no resampling): the
-//! input is expected at about 30 Hz, the rate the methods were tuned for.
+//! input is expected at about 30 Hz, the rate the methods were tuned for. `--realtime` replays
+//! a recorded input at its own frame times (a frame is taken when the wall clock since the
+//! first frame reaches its time since the first frame's), as a sensor would send it.
 
 use crate::eval::{fusion_data, load_model, method_parser};
 use crate::osc::{osc_decode, osc_encode};
+use crate::ws::{WsServer, WsStats};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use skelfix::refine::fusion::SoftKnnConfig;
@@ -45,9 +51,14 @@ pub struct StreamArgs {
     /// Where frames come from: `-` (stdin), `udp://HOST:PORT` (listen) or `osc://HOST:PORT`.
     #[arg(long, default_value = "-")]
     pub input: String,
-    /// Where refined frames go: `-` (stdout), `udp://HOST:PORT` or `osc://HOST:PORT` (send).
+    /// Where refined frames go: `-` (stdout), `udp://HOST:PORT` or `osc://HOST:PORT` (send),
+    /// or `ws://HOST:PORT` (serve browsers; the viewer page is at http://HOST:PORT/).
     #[arg(long, default_value = "-")]
     pub output: String,
+    /// Take input frames at their own frame times (replaying a recording as if live) instead of
+    /// as fast as they come.
+    #[arg(long)]
+    pub realtime: bool,
     /// Print frames in/out/dropped and latency median/p99 on stderr at exit.
     #[arg(long)]
     pub stats: bool,
@@ -69,6 +80,7 @@ enum Spec {
     Stdio,
     Udp(SocketAddr),
     Osc(SocketAddr),
+    Ws(SocketAddr),
 }
 
 fn parse_spec(s: &str) -> Result<Spec> {
@@ -84,8 +96,10 @@ fn parse_spec(s: &str) -> Result<Spec> {
         Ok(Spec::Udp(resolve(hp)?))
     } else if let Some(hp) = s.strip_prefix("osc://") {
         Ok(Spec::Osc(resolve(hp)?))
+    } else if let Some(hp) = s.strip_prefix("ws://") {
+        Ok(Spec::Ws(resolve(hp)?))
     } else {
-        bail!("{s:?}: an input or output is `-`, udp://HOST:PORT or osc://HOST:PORT")
+        bail!("{s:?}: an input or output is `-`, udp://HOST:PORT, osc://HOST:PORT or (output) ws://HOST:PORT")
     }
 }
 
@@ -117,12 +131,13 @@ fn stop_on_signals() {
 #[cfg(not(unix))]
 fn stop_on_signals() {}
 
-type Factory = Box<dyn FnMut() -> skelfix::Result<Box<dyn Refiner>>>;
+pub type Factory = Box<dyn FnMut() -> skelfix::Result<Box<dyn Refiner>>>;
 
-/// Builds method `id` for each new body; built once here so a method that cannot be built
-/// fails at start, not on the first frame.
-fn factory(a: &StreamArgs) -> Result<Factory> {
-    let method = methods::get(&a.method)?;
+/// Builds method `id` (on `model`, else the shipped model) for each new body; built once here
+/// so a method that cannot be built fails at start, not on the first frame. `view --method`
+/// uses it too.
+pub fn method_factory(id: &str, model_dir: Option<&Path>) -> Result<Factory> {
+    let method = methods::get(id)?;
     if method.needs_dataset() {
         bail!(
             "{} is tuned on a dataset's validation split; stream a fixed method (`skelfix methods`)",
@@ -130,10 +145,10 @@ fn factory(a: &StreamArgs) -> Result<Factory> {
         );
     }
     let model = match method.needs_model() {
-        true => Some(load_model(a.model.as_deref())?),
+        true => Some(load_model(model_dir)?),
         false => None,
     };
-    let fusion = match (&a.model, &model, method.needs_fusion_data()) {
+    let fusion = match (model_dir, &model, method.needs_fusion_data()) {
         (Some(dir), Some(m), true) => Some(fusion_data(dir, m, None)?),
         _ => None,
     };
@@ -165,12 +180,15 @@ struct WriterStats {
     send_errors: u64,
     /// From the input's arrival to the output's hand-off to the sink.
     latency: LatencyHistogram,
+    /// A WebSocket output's clients and the frames slow ones missed.
+    ws: Option<std::sync::Arc<WsStats>>,
 }
 
 enum Sink {
     Stdout(std::io::BufWriter<std::io::Stdout>),
     Udp(UdpSocket, SocketAddr),
     Osc(UdpSocket, SocketAddr),
+    Ws(WsServer),
 }
 
 fn sender(to: SocketAddr) -> Result<UdpSocket> {
@@ -187,6 +205,12 @@ impl Sink {
             )),
             Spec::Udp(a) => Sink::Udp(sender(*a)?, *a),
             Spec::Osc(a) => Sink::Osc(sender(*a)?, *a),
+            Spec::Ws(a) => {
+                let server = WsServer::bind(*a)?;
+                let at = server.local_addr();
+                eprintln!("stream: serving ws://{at} (viewer page: http://{at}/)");
+                Sink::Ws(server)
+            }
         })
     }
 
@@ -198,6 +222,10 @@ impl Sink {
             }
             Sink::Udp(s, to) => s.send_to(line::format(f).as_bytes(), *to).map(|_| ()),
             Sink::Osc(s, to) => s.send_to(&osc_encode(f), *to).map(|_| ()),
+            Sink::Ws(server) => {
+                server.broadcast(&line::format(f));
+                Ok(())
+            }
         }
     }
 
@@ -213,6 +241,9 @@ impl Sink {
 /// output failing ends it (the reader is gone); a datagram that could not be sent is counted.
 fn write_all(mut sink: Sink, rx: Receiver<Out>) -> Result<WriterStats> {
     let mut st = WriterStats::default();
+    if let Sink::Ws(server) = &sink {
+        st.ws = Some(server.stats());
+    }
     let mut warned = 0;
     loop {
         let msg = match rx.try_recv() {
@@ -254,6 +285,31 @@ struct Pipeline {
     warned_invalid: u64,
     warned_full: u64,
     warned_refiner: u64,
+    pace: Option<Pacer>,
+}
+
+/// `--realtime`: holds each frame until its time since the first frame has passed on the wall
+/// clock. A frame earlier than the first (the recording restarted) starts the clock anew.
+struct Pacer {
+    origin: Option<(Instant, f64)>,
+}
+
+impl Pacer {
+    fn wait(&mut self, t: f64) {
+        let (start, t0) = match self.origin {
+            Some((start, t0)) if t >= t0 => (start, t0),
+            _ => {
+                self.origin = Some((Instant::now(), t));
+                return;
+            }
+        };
+        if let Some(left) = Duration::try_from_secs_f64(t - t0)
+            .ok()
+            .and_then(|d| (start + d).checked_duration_since(Instant::now()))
+        {
+            std::thread::sleep(left);
+        }
+    }
 }
 
 fn warn(count: &mut u64, what: &str, msg: impl std::fmt::Display) {
@@ -268,7 +324,11 @@ fn warn(count: &mut u64, what: &str, msg: impl std::fmt::Display) {
 
 impl Pipeline {
     /// Refines and queues one parsed frame. Errs only when the writer is gone.
-    fn frame(&mut self, f: StreamFrame, received: Instant) -> Result<()> {
+    fn frame(&mut self, f: StreamFrame, mut received: Instant) -> Result<()> {
+        if let Some(p) = &mut self.pace {
+            p.wait(f.frame.time);
+            received = Instant::now();
+        }
         let out = match self.sr.push(f.body, &f.frame, f.joints) {
             Ok(o) => o,
             Err(e) => {
@@ -360,7 +420,7 @@ fn read_udp(p: &mut Pipeline, spec: &Spec, idle_exit: Option<f64>) -> Result<()>
     let (addr, osc) = match spec {
         Spec::Udp(a) => (*a, false),
         Spec::Osc(a) => (*a, true),
-        Spec::Stdio => unreachable!(),
+        Spec::Stdio | Spec::Ws(_) => unreachable!("checked in run"),
     };
     let sock = UdpSocket::bind(addr).with_context(|| format!("listening on {addr}"))?;
     let local = sock.local_addr()?;
@@ -436,6 +496,12 @@ fn us(v: Option<f64>) -> String {
 
 pub fn run(a: StreamArgs) -> Result<()> {
     let input = parse_spec(&a.input).context("--input")?;
+    if matches!(input, Spec::Ws(_)) {
+        bail!(
+            "--input {}: ws:// is an output (a server for browsers)",
+            a.input
+        );
+    }
     let output = parse_spec(&a.output).context("--output")?;
     if let Some(s) = a.idle_exit {
         if !(s.is_finite() && s > 0.0) {
@@ -450,7 +516,7 @@ pub fn run(a: StreamArgs) -> Result<()> {
         ..Default::default()
     };
     config.validate().context("--body-timeout")?;
-    let sr = StreamRefiner::new(config, factory(&a)?)?;
+    let sr = StreamRefiner::new(config, method_factory(&a.method, a.model.as_deref())?)?;
     let sink = Sink::open(&output)?;
     let (tx, rx) = sync_channel::<Out>(a.queue);
     let writer = std::thread::Builder::new()
@@ -462,6 +528,7 @@ pub fn run(a: StreamArgs) -> Result<()> {
         warned_invalid: 0,
         warned_full: 0,
         warned_refiner: 0,
+        pace: a.realtime.then_some(Pacer { origin: None }),
     };
     let read = match &input {
         Spec::Stdio => read_stdin(&mut p),
@@ -505,6 +572,14 @@ pub fn run(a: StreamArgs) -> Result<()> {
             us(step.median_s),
             us(step.p99_s)
         );
+        if let Some(w) = &ws.ws {
+            eprintln!(
+                "stream: ws clients {}, frames missed by slow clients {}, viewer pages served {}",
+                w.clients.load(Ordering::Relaxed),
+                w.dropped.load(Ordering::Relaxed),
+                w.pages.load(Ordering::Relaxed)
+            );
+        }
     }
     Ok(())
 }
@@ -524,7 +599,11 @@ mod tests {
             parse_spec("osc://127.0.0.1:9001").unwrap(),
             Spec::Osc("127.0.0.1:9001".parse().unwrap())
         );
-        for bad in ["ws://127.0.0.1:1", "udp://nope", "file.jsonl"] {
+        assert_eq!(
+            parse_spec("ws://127.0.0.1:9002").unwrap(),
+            Spec::Ws("127.0.0.1:9002".parse().unwrap())
+        );
+        for bad in ["tcp://127.0.0.1:1", "udp://nope", "file.jsonl"] {
             let e = format!("{:#}", parse_spec(bad).unwrap_err());
             assert!(e.contains(bad), "{e}");
         }

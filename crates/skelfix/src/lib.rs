@@ -4,7 +4,8 @@
 //!
 //! Layout: [`skeleton`] (joint tables, frames, transforms, alignment), [`io`] (formats),
 //! [`dataset`] (paired Kinect/mocap data), [`refine`] (baselines, networks, fusion), [`metrics`],
-//! [`training`], [`experiment`] (the runner), [`report`] (tables and figures).
+//! [`training`], [`experiment`] (the runner), [`report`] (tables and figures),
+//! [`stream`] (live refinement), [`view`] (the browser viewer).
 
 // Numeric kernels walk several fixed-size arrays in lockstep (component k of a pose, its
 // velocity, its gate); indexed loops mirror the equations they implement.
@@ -23,6 +24,7 @@ pub mod simulator;
 pub mod skeleton;
 pub mod stream;
 pub mod training;
+pub mod view;
 
 pub use error::{Error, Result};
 pub use math::Vec3;

@@ -1,0 +1,138 @@
+//! `skelfix view`: the page renders in headless Chromium with no console error, and the
+//! screenshot holds each track's colour (read from the page's own data) where its skeleton is
+//! drawn; a colour whose track is absent is not found, so the count is not trivially met.
+
+mod browser;
+
+use browser::{body_csv, chromium, count, decode_png, hex, screenshot};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_skelfix"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skelfix-view-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run_ok(cmd: &mut Command) -> String {
+    let o = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The track colours a page says it draws with, in track order.
+fn colours(page: &Path) -> Vec<String> {
+    let html = std::fs::read_to_string(page).unwrap();
+    let start = html.find("id=\"skelfix-data\">").unwrap() + "id=\"skelfix-data\">".len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let d: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+    d["tracks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["color"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn view_page_renders_raw_refined_and_reference_in_chromium() {
+    let Some(chrome) = chromium() else { return };
+    let d = tmp("render");
+    let (raw, reference) = (d.join("raw.csv"), d.join("mocap.csv"));
+    body_csv(&raw, 90, 0.02);
+    body_csv(&reference, 90, 0.0);
+    let page = d.join("page.html");
+    run_ok(
+        bin()
+            .args(["view", "--method", "kalman-cv", "--reference"])
+            .arg(&reference)
+            .arg(&raw)
+            .arg("-o")
+            .arg(&page),
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("\"err\":["), "errors against the reference");
+    let cs = colours(&page);
+    assert_eq!(cs.len(), 3, "raw, refined, reference: {cs:?}");
+    let png = d.join("page.png");
+    let url = format!("file://{}", page.display());
+    let console = screenshot(&chrome, &d, &url, &png, (1200, 600));
+    assert!(console.is_empty(), "console output: {console:#?}");
+    let img = decode_png(&std::fs::read(&png).unwrap());
+    assert_eq!((img.width, img.height), (1200, 600));
+    for c in &cs {
+        let n = count(&img, hex(c));
+        assert!(n >= 200, "{c}: only {n} pixels of this skeleton's colour");
+    }
+
+    // One raw track alone: its colour is there, the refined one's is not.
+    let single = d.join("single.html");
+    run_ok(bin().arg("view").arg(&raw).arg("-o").arg(&single));
+    let png1 = d.join("single.png");
+    let url = format!("file://{}", single.display());
+    assert!(screenshot(&chrome, &d, &url, &png1, (600, 600)).is_empty());
+    let img = decode_png(&std::fs::read(&png1).unwrap());
+    assert!(count(&img, hex(&cs[0])) >= 200);
+    assert_eq!(
+        count(&img, hex(&cs[1])),
+        0,
+        "no refined skeleton on this page"
+    );
+}
+
+/// The console check sees errors: a page whose script throws is caught.
+#[test]
+fn console_errors_are_seen() {
+    let Some(chrome) = chromium() else { return };
+    let d = tmp("console");
+    let page = d.join("bad.html");
+    std::fs::write(
+        &page,
+        "<html><body><script>notDefined();</script></body></html>",
+    )
+    .unwrap();
+    let url = format!("file://{}", page.display());
+    let console = screenshot(&chrome, &d, &url, &d.join("bad.png"), (200, 200));
+    assert!(
+        console.iter().any(|l| l.contains("notDefined")),
+        "{console:?}"
+    );
+}
+
+#[test]
+fn view_refuses_what_it_cannot_show() {
+    let d = tmp("refuse");
+    let raw = d.join("raw.csv");
+    body_csv(&raw, 5, 0.0);
+    for (args, want) in [
+        (vec!["view"], "nothing to show"),
+        (
+            vec!["view", "--live", "http://x:1"],
+            "ws://HOST:PORT expected",
+        ),
+        (
+            vec!["view", "--live", "ws://127.0.0.1:1", "raw.csv"],
+            "--live",
+        ),
+        (
+            vec!["view", "raw.csv", "-o", "raw.csv"],
+            "destroy the input",
+        ),
+    ] {
+        let o = bin().args(&args).current_dir(&d).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(&raw).unwrap().lines().count(),
+        6,
+        "the input is intact"
+    );
+}
