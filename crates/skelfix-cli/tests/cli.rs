@@ -1,5 +1,7 @@
 //! The binary end to end, in temporary folders, on inputs the tests write.
 
+mod browser;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -298,6 +300,31 @@ fn quick_demo_writes_the_report() {
     for fig in ["ape", "aje", "pareto", "skeletons", "jerk_histogram_paper"] {
         let png = std::fs::read(dir.join(format!("report/figures/{fig}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG", "{fig}");
+    }
+    // The worst clip's viewer, embedded in the HTML, draws raw, refined and mocap.
+    let html = std::fs::read_to_string(dir.join("report/report.html")).unwrap();
+    assert!(html.contains("<iframe src=\"viewer.html\""));
+    if let Some(chrome) = browser::chromium() {
+        let page = dir.join("report/viewer.html");
+        let png = dir.join("viewer.png");
+        let url = format!("file://{}", page.display());
+        let console = browser::screenshot(&chrome, &dir, &url, &png, (1200, 600));
+        assert!(console.is_empty(), "{console:?}");
+        let img = browser::decode_png(&std::fs::read(&png).unwrap());
+        let viewer = std::fs::read_to_string(&page).unwrap();
+        for role in ["raw", "refined", "reference"] {
+            let colour = skelfix::view::colour(
+                match role {
+                    "raw" => skelfix::view::Role::Raw,
+                    "refined" => skelfix::view::Role::Refined,
+                    _ => skelfix::view::Role::Reference,
+                },
+                0,
+            );
+            assert!(viewer.contains(colour), "{role}");
+            let n = browser::count(&img, browser::hex(colour));
+            assert!(n >= 200, "{role}: {n} pixels");
+        }
     }
     std::fs::remove_dir_all(&dir).ok();
 }

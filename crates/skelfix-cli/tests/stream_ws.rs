@@ -222,3 +222,48 @@ fn the_port_serves_the_live_viewer_page() {
     let stats = server.finish(Duration::from_secs(30));
     assert!(stats.contains("viewer pages served 1"), "{stats}");
 }
+
+/// A running stream, shown: the page the port serves connects back over WebSocket and draws
+/// the body in Chromium, with no console error.
+#[test]
+fn a_running_stream_is_drawn_in_chromium() {
+    let Some(chrome) = browser::chromium() else {
+        return;
+    };
+    let d = tmp("live");
+    let input = recording(&d, 900);
+    let mut server = start(&["--realtime"]);
+    let mut stdin = server.stdin.take().unwrap();
+    let data = std::fs::read(&input).unwrap();
+    // 30 s at its own frame times; the writer stops early when the stream is gone.
+    std::thread::spawn(move || {
+        let _ = stdin.write_all(&data);
+    });
+    let url = format!("http://{}/", server.addr);
+    let mut tab = browser::Devtools::open(&chrome, &d, &url, (800, 500));
+    let start = Instant::now();
+    let frames = loop {
+        let text = tab.eval("(document.getElementById('clock') || {}).textContent || ''");
+        let n: u64 = text
+            .as_str()
+            .and_then(|t| t.strip_suffix(" frames"))
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(0);
+        if n >= 15 || start.elapsed() > Duration::from_secs(30) {
+            break n;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(frames >= 15, "the page received {frames} frames");
+    let png = tab.screenshot();
+    // Kept beside the test's files for whoever looks into a failure.
+    std::fs::write(d.join("live.png"), &png).unwrap();
+    let img = browser::decode_png(&png);
+    // The first body's colour (viewer.js LIVE_COLOURS[0]).
+    let n = browser::count(&img, browser::hex("#1c7ed6"));
+    assert!(n >= 200, "{n} pixels of the live body");
+    assert!(tab.errors.is_empty(), "console: {:?}", tab.errors);
+    drop(tab);
+    let _ = server.child.kill();
+    let _ = server.child.wait();
+}

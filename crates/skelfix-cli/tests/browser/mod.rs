@@ -267,3 +267,161 @@ pub fn body_csv(path: &Path, frames: usize, noise: f64) {
     }
     std::fs::write(path, s).unwrap();
 }
+
+/// A headless Chromium driven over the DevTools protocol (CDP, JSON over a WebSocket), for
+/// pages that need time, such as a live stream: a screenshot on the command line is taken
+/// as soon as the page has loaded, before any frame can have arrived.
+pub struct Devtools {
+    child: std::process::Child,
+    ws: tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<std::net::TcpStream>>,
+    next_id: u64,
+    session: String,
+    /// Console errors and uncaught exceptions seen so far.
+    pub errors: Vec<String>,
+}
+
+impl Devtools {
+    /// Opens `url` in a new headless tab of `width` x `height`.
+    pub fn open(chromium: &Path, dir: &Path, url: &str, size: (u32, u32)) -> Devtools {
+        use std::io::BufRead;
+        let mut cmd = headless(chromium, &dir.join("profile-devtools"));
+        cmd.args(["--remote-debugging-port=0", "about:blank"])
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped());
+        let mut child = cmd.spawn().expect("starting chromium");
+        let (tx, rx) = std::sync::mpsc::channel();
+        let err = child.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            for l in std::io::BufReader::new(err).lines().map_while(Result::ok) {
+                let _ = tx.send(l);
+            }
+        });
+        let start = std::time::Instant::now();
+        let endpoint = loop {
+            let l = rx
+                .recv_timeout(Duration::from_secs(60))
+                .expect("chromium announces its DevTools endpoint");
+            if let Some(u) = l.strip_prefix("DevTools listening on ") {
+                break u.trim().to_string();
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "no DevTools endpoint"
+            );
+        };
+        let (mut ws, _) = tungstenite::connect(&endpoint).expect("connecting to DevTools");
+        if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_mut() {
+            s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+        }
+        let mut d = Devtools {
+            child,
+            ws,
+            next_id: 0,
+            session: String::new(),
+            errors: Vec::new(),
+        };
+        let target = d.call(
+            "Target.createTarget",
+            serde_json::json!({"url": "about:blank"}),
+        );
+        let target = target["targetId"].as_str().unwrap().to_string();
+        let attached = d.call(
+            "Target.attachToTarget",
+            serde_json::json!({"targetId": target, "flatten": true}),
+        );
+        d.session = attached["sessionId"].as_str().unwrap().to_string();
+        d.call("Runtime.enable", serde_json::json!({}));
+        d.call("Page.enable", serde_json::json!({}));
+        d.call(
+            "Emulation.setDeviceMetricsOverride",
+            serde_json::json!({"width": size.0, "height": size.1, "deviceScaleFactor": 1, "mobile": false}),
+        );
+        d.call("Page.navigate", serde_json::json!({"url": url}));
+        d
+    }
+
+    /// Sends a command (to the tab once attached) and returns its result, noting console
+    /// errors and exceptions among the events that arrive meanwhile.
+    pub fn call(&mut self, method: &str, params: serde_json::Value) -> serde_json::Value {
+        self.next_id += 1;
+        let id = self.next_id;
+        let mut msg = serde_json::json!({"id": id, "method": method, "params": params});
+        if !self.session.is_empty() {
+            msg["sessionId"] = self.session.clone().into();
+        }
+        self.ws
+            .send(tungstenite::Message::text(msg.to_string()))
+            .unwrap();
+        loop {
+            let m = match self.ws.read().expect("DevTools reply") {
+                tungstenite::Message::Text(t) => t,
+                _ => continue,
+            };
+            let v: serde_json::Value = serde_json::from_str(&m).unwrap();
+            match v["method"].as_str() {
+                Some("Runtime.exceptionThrown") => self
+                    .errors
+                    .push(v["params"]["exceptionDetails"].to_string()),
+                Some("Runtime.consoleAPICalled") if v["params"]["type"] == "error" => {
+                    self.errors.push(v["params"]["args"].to_string())
+                }
+                _ => {}
+            }
+            if v["id"] == id {
+                assert!(v.get("error").is_none(), "{method}: {v}");
+                return v["result"].clone();
+            }
+        }
+    }
+
+    /// The value of a JavaScript expression in the page.
+    pub fn eval(&mut self, expr: &str) -> serde_json::Value {
+        let r = self.call(
+            "Runtime.evaluate",
+            serde_json::json!({"expression": expr, "returnByValue": true}),
+        );
+        r["result"]["value"].clone()
+    }
+
+    /// A PNG of the tab.
+    pub fn screenshot(&mut self) -> Vec<u8> {
+        let r = self.call(
+            "Page.captureScreenshot",
+            serde_json::json!({"format": "png"}),
+        );
+        base64(r["data"].as_str().unwrap())
+    }
+}
+
+impl Drop for Devtools {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Standard base64 (RFC 4648, padded) to bytes.
+pub fn base64(s: &str) -> Vec<u8> {
+    let val = |c: u8| -> u32 {
+        match c {
+            b'A'..=b'Z' => (c - b'A') as u32,
+            b'a'..=b'z' => (c - b'a' + 26) as u32,
+            b'0'..=b'9' => (c - b'0' + 52) as u32,
+            b'+' => 62,
+            b'/' => 63,
+            _ => panic!("not base64: {c}"),
+        }
+    };
+    let mut out = Vec::with_capacity(s.len() / 4 * 3);
+    for chunk in s.as_bytes().chunks(4) {
+        let pad = chunk.iter().filter(|&&c| c == b'=').count();
+        let mut n = 0u32;
+        for &c in chunk {
+            n = n << 6 | if c == b'=' { 0 } else { val(c) };
+        }
+        let bytes = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
+        out.extend_from_slice(&bytes[..3 - pad]);
+    }
+    out
+}

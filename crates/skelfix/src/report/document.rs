@@ -23,6 +23,9 @@ pub enum Block {
     Figure(String, String),
     /// Preformatted text (a command, provenance), shown verbatim.
     Code(String),
+    /// A viewer page written beside the report (its file name) with its caption: embedded in
+    /// the HTML, linked from the markdown.
+    Viewer(String, String),
 }
 
 /// The whole report as blocks: provenance, the tables, the verdicts and the figures.

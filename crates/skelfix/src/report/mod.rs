@@ -22,7 +22,7 @@ mod worst;
 pub use document::Block;
 pub use figures::FigureFile;
 pub use pipeline::{generate, model_fingerprint, ReportInputs, ReportProgress};
-pub use worst::{worst_frames, WorstFrame};
+pub use worst::{worst_clip, worst_frames, WorstClip, WorstFrame};
 
 use crate::dataset::store::Header;
 use crate::dataset::Split;
@@ -76,13 +76,17 @@ pub fn describe_dataset(header: &Header, split: Split) -> String {
     format!("{source}, {subjects}")
 }
 
-/// Writes `dir/report.md`, `dir/report.html`, `dir/report.json` and `dir/figures/*.{svg,png}`;
-/// returns the files written.
+/// The file the worst clip's viewer is written to, beside the report.
+pub const VIEWER_FILE: &str = "viewer.html";
+
+/// Writes `dir/report.md`, `dir/report.html`, `dir/report.json`, `dir/figures/*.{svg,png}`
+/// and, with a clip, `dir/viewer.html` (embedded in the HTML); returns the files written.
 pub fn write(
     dir: &Path,
     report: &EvalReport,
     prov: &Provenance,
     worst: &[WorstFrame],
+    clip: Option<&WorstClip>,
     suite: Option<&SuiteReport>,
 ) -> Result<Vec<PathBuf>> {
     let figdir = dir.join("figures");
@@ -102,6 +106,21 @@ pub fn write(
         put(figdir.join(format!("{}.png", f.stem)), &f.canvas.to_png())?;
     }
     let mut blocks = document::document(report, prov, &figs);
+    if let Some(c) = clip {
+        put(dir.join(VIEWER_FILE), clip_page(c)?.as_bytes())?;
+        blocks.push(Block::Heading(2, "The worst clip in 3-D".into()));
+        blocks.push(Block::Viewer(
+            VIEWER_FILE.into(),
+            format!(
+                "exercise {}, subject {}: raw Kinect, {} and the mocap reference side by side, with each one's per-frame mean joint error against the mocap; its worst raw frame is frame {} ({:.1} mm). Drag to orbit, wheel to zoom.",
+                c.exercise,
+                c.subject,
+                c.method,
+                c.frame,
+                c.raw_error_m * 1000.0
+            ),
+        ));
+    }
     if let Some(s) = suite {
         blocks.extend(cross_domain::blocks(s));
     }
@@ -123,6 +142,33 @@ pub fn write(
     .map_err(|e| Error::serialise("the report JSON", e))?;
     put(dir.join("report.json"), json.as_bytes())?;
     Ok(written)
+}
+
+/// The viewer page of a worst clip: raw, refined, reference.
+fn clip_page(c: &WorstClip) -> Result<String> {
+    use crate::view::{page, Layout, Role, Track};
+    let tracks = [
+        Track {
+            name: "raw Kinect".into(),
+            role: Role::Raw,
+            seq: c.raw.clone(),
+        },
+        Track {
+            name: c.method.clone(),
+            role: Role::Refined,
+            seq: c.refined.clone(),
+        },
+        Track {
+            name: "mocap".into(),
+            role: Role::Reference,
+            seq: c.mocap.clone(),
+        },
+    ];
+    let title = format!(
+        "skelfix report: worst clip (exercise {}, subject {})",
+        c.exercise, c.subject
+    );
+    page(&title, &tracks, Layout::SideBySide)
 }
 
 #[cfg(test)]
@@ -218,7 +264,7 @@ mod tests {
             tuning_objective: "J".into(),
         };
         let dir = std::env::temp_dir().join(format!("skelfix-report-{}", std::process::id()));
-        let files = write(&dir, &report, &prov, &[], None).unwrap();
+        let files = write(&dir, &report, &prov, &[], None, None).unwrap();
         let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
         assert!(md.contains("0123abc") && md.contains("skelfix report --dataset D"));
         assert!(
@@ -240,6 +286,69 @@ mod tests {
             }
         }
         assert!(files.iter().any(|f| f.ends_with("figures/pareto.png")));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A worst clip becomes viewer.html beside the report (raw, refined, mocap, with the
+    /// errors against the mocap), embedded in the HTML and linked from the markdown.
+    #[test]
+    fn the_worst_clip_is_embedded_as_a_viewer() {
+        use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
+        let seq = |dx: f64| {
+            let mut s = Sequence::new(JointMask::of(&JointId::ALL), SourceInfo::default());
+            for i in 0..4 {
+                let mut f = Frame::at(i as f64 / 30.0);
+                for j in JointId::ALL {
+                    let p = crate::Vec3::new(dx, 0.05 * j.index() as f64, 2.0);
+                    f.set(j, p, TrackingState::Tracked);
+                }
+                s.frames.push(f);
+            }
+            s
+        };
+        let clip = WorstClip {
+            exercise: 3,
+            subject: 7,
+            frame: 2,
+            raw_error_m: 0.02,
+            method: "kf-guarded".into(),
+            raw: seq(0.02),
+            refined: seq(0.01),
+            mocap: seq(0.0),
+        };
+        let report = EvalReport {
+            default_method: crate::refine::methods::DEFAULT_METHOD.into(),
+            split: "test".into(),
+            dataset_fingerprint: "abc".into(),
+            methods: vec![method("kinect", 0.05, 0.006)],
+        };
+        let dir = std::env::temp_dir().join(format!("skelfix-report-clip-{}", std::process::id()));
+        let files = write(
+            &dir,
+            &report,
+            &Provenance::default(),
+            &[],
+            Some(&clip),
+            None,
+        )
+        .unwrap();
+        assert!(files.contains(&dir.join(VIEWER_FILE)));
+        let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+        assert!(html.contains("<iframe src=\"viewer.html\""), "embedded");
+        assert!(html.contains("exercise 3, subject 7") && html.contains("20.0 mm"));
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        assert!(md.contains("](viewer.html)"), "linked");
+        let viewer = std::fs::read_to_string(dir.join(VIEWER_FILE)).unwrap();
+        for want in [
+            "\"name\":\"raw Kinect\"",
+            "\"name\":\"kf-guarded\"",
+            "\"role\":\"reference\"",
+            // raw is 2 cm off the mocap, the refined track 1 cm
+            "\"err\":[20.0,",
+            "\"err\":[10.0,",
+        ] {
+            assert!(viewer.contains(want), "{want}");
+        }
         std::fs::remove_dir_all(&dir).ok();
     }
 

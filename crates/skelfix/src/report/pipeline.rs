@@ -2,7 +2,7 @@
 //! worst raw frames, gather the provenance, write the files. `skelfix report` and the demo call
 //! [`generate`].
 
-use super::{describe_dataset, worst_frames, write, Provenance};
+use super::{describe_dataset, worst_clip, worst_frames, write, Provenance};
 use crate::dataset::store::fnv1a64;
 use crate::dataset::{PairedDataset, Split};
 use crate::experiment::evaluate;
@@ -111,6 +111,18 @@ pub fn generate(
     )?
     .refiner;
     let worst = worst_frames(ds, split, sknnkf.as_mut(), inputs.skeleton_exercises)?;
+    // The viewer shows the clip as users would refine it: with the default method.
+    let mut default = methods::build(
+        methods::DEFAULT_METHOD,
+        BuildInputs {
+            dataset: Some(ds),
+            model: Some(&model),
+            fusion: Some(&fd),
+            knn: &knn,
+        },
+    )?
+    .refiner;
+    let clip = worst_clip(ds, split, default.as_mut())?;
     let mut seeds: Vec<(String, u64)> = model
         .networks
         .iter()
@@ -161,5 +173,12 @@ pub fn generate(
     } else {
         None
     };
-    write(inputs.out_dir, &result, &prov, &worst, suite.as_ref())
+    write(
+        inputs.out_dir,
+        &result,
+        &prov,
+        &worst,
+        clip.as_ref(),
+        suite.as_ref(),
+    )
 }

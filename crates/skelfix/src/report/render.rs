@@ -32,6 +32,9 @@ pub fn markdown(blocks: &[Block]) -> String {
                     "![{stem}](figures/{stem}.png)\n\n*{caption}* ([SVG](figures/{stem}.svg))\n"
                 );
             }
+            Block::Viewer(file, caption) => {
+                let _ = writeln!(s, "[Open the 3-D viewer]({file}): *{caption}*\n");
+            }
         }
     }
     s
@@ -101,6 +104,13 @@ pub fn html(blocks: &[Block]) -> String {
                 let _ = writeln!(
                     s,
                     "<figure><img src=\"figures/{stem}.svg\" alt=\"{stem}\"><figcaption>{} (<a href=\"figures/{stem}.png\">PNG</a>)</figcaption></figure>",
+                    inline(caption)
+                );
+            }
+            Block::Viewer(file, caption) => {
+                let _ = writeln!(
+                    s,
+                    "<figure><iframe src=\"{file}\" title=\"3-D viewer\" style=\"width:100%;height:560px;border:1px solid #ccc\"></iframe><figcaption>{} (<a href=\"{file}\">open alone</a>)</figcaption></figure>",
                     inline(caption)
                 );
             }

@@ -154,7 +154,7 @@
       var b = bodies[id];
       if (clock - b.seen > 2000) { delete bodies[id]; return; }
       drawSkeleton(b.pos, function (j) { return b.st[j]; }, 0, b.color, b.centre, panel);
-      label("body " + id, panel.x + 10, 20 + 16 * i, b.color);
+      label(id === "-" ? "body (no id)" : "body " + id, panel.x + 10, 20 + 16 * i, b.color);
     });
     el("clock").textContent = liveFrames + " frames";
   }
