@@ -318,12 +318,18 @@ pub fn refine(a: RefineArgs) -> Result<()> {
     if let Some(t) = tuning {
         eprintln!("tuned parameters: {}", serde_json::to_string(&t.config)?);
     }
-    let seq = skelfix::io::read(&a.input, &a.opts.options()?)?;
-    let (out, resampled) = skelfix::refine::refine_recording(tracker.as_mut(), &seq, a.times)?;
-    if resampled {
+    // CSV and JSON Lines at 30 Hz stream through frame by frame in constant memory.
+    let done = skelfix::refine::file::refine_file(
+        tracker.as_mut(),
+        &a.input,
+        &a.opts.options()?,
+        &a.out,
+        a.times,
+    )?;
+    if done.resampled {
         eprintln!(
             "input is {:.1} Hz: refined at {} Hz, written at {} times",
-            seq.rate().unwrap_or(f64::NAN),
+            done.input_rate_hz.unwrap_or(f64::NAN),
             skelfix::refine::WORKING_RATE_HZ,
             match a.times {
                 OutputTimes::Input => "the input's",
@@ -331,10 +337,9 @@ pub fn refine(a: RefineArgs) -> Result<()> {
             }
         );
     }
-    skelfix::io::write(&a.out, &out)?;
     println!(
         "refined {} frames with {} into {}",
-        out.len(),
+        done.frames,
         a.method,
         a.out.display()
     );

@@ -30,44 +30,137 @@ pub fn read(path: &Path) -> Result<Sequence> {
 }
 
 pub fn parse(path: &Path, text: &str) -> Result<Sequence> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim_start().starts_with('#') && !l.trim().is_empty());
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !is_skipped(l));
     let (hline, header) = lines
         .next()
         .ok_or_else(|| Error::format(path, "no header row"))?;
-    let mut cols = Vec::new();
-    let mut joints = JointMask::EMPTY;
-    let mut has_state = JointMask::EMPTY;
-    for name in header.split(',').map(str::trim) {
-        let col = header_column(path, hline + 1, name)?;
-        // Two columns for one value: which one wins would be arbitrary, so neither does.
-        if let Some(k) = cols.iter().position(|c| *c == col) {
+    let layout = Layout::parse(path, hline + 1, header)?;
+    let mut seq = Sequence::new(
+        layout.joints,
+        SourceInfo {
+            format: "skelfix-csv".into(),
+            joint_set: "kinect-v2".into(),
+        },
+    );
+    for (ln, line) in lines {
+        seq.frames.push(layout.parse_row(path, ln + 1, line)?);
+    }
+    super::check_read(path, seq)
+}
+
+/// A comment (`#`) or blank line, which the reader passes over.
+pub(crate) fn is_skipped(line: &str) -> bool {
+    line.trim_start().starts_with('#') || line.trim().is_empty()
+}
+
+/// What the header row says: the value each column holds.
+pub(crate) struct Layout {
+    cols: Vec<Column>,
+    names: Vec<String>,
+    /// The joints with a column.
+    pub joints: JointMask,
+    has_state: JointMask,
+}
+
+impl Layout {
+    /// The header row (`line` its 1-based number, for errors).
+    pub fn parse(path: &Path, line: usize, header: &str) -> Result<Layout> {
+        let mut cols = Vec::new();
+        let mut joints = JointMask::EMPTY;
+        let mut has_state = JointMask::EMPTY;
+        for name in header.split(',').map(str::trim) {
+            let col = header_column(path, line, name)?;
+            // Two columns for one value: which one wins would be arbitrary, so neither does.
+            if let Some(k) = cols.iter().position(|c| *c == col) {
+                return Err(Error::parse(
+                    path,
+                    line,
+                    format!(
+                        "header column {} ({name:?}) repeats column {}",
+                        cols.len() + 1,
+                        k + 1
+                    ),
+                ));
+            }
+            match col {
+                Column::Coord(j, _) => joints.insert(j),
+                Column::State(j) => {
+                    joints.insert(j);
+                    has_state.insert(j);
+                }
+                Column::Time => {}
+            }
+            cols.push(col);
+        }
+        if !cols.iter().any(|c| matches!(c, Column::Time)) {
+            return Err(Error::parse(path, line, "header has no `time` column"));
+        }
+        let names = header.split(',').map(|n| n.trim().to_string()).collect();
+        Ok(Layout {
+            cols,
+            names,
+            joints,
+            has_state,
+        })
+    }
+
+    /// One data row (`line_no` 1-based) as a frame.
+    pub fn parse_row(&self, path: &Path, line_no: usize, line: &str) -> Result<Frame> {
+        let (cols, joints, has_state) = (&self.cols, self.joints, self.has_state);
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != cols.len() {
             return Err(Error::parse(
                 path,
-                hline + 1,
+                line_no,
                 format!(
-                    "header column {} ({name:?}) repeats column {}",
-                    cols.len() + 1,
-                    k + 1
+                    "{} fields, but the header has {} columns",
+                    fields.len(),
+                    cols.len()
                 ),
             ));
         }
-        match col {
-            Column::Coord(j, _) => joints.insert(j),
-            Column::State(j) => {
-                joints.insert(j);
-                has_state.insert(j);
+        let mut f = Frame::default();
+        let mut coords = [[None::<f64>; 3]; crate::skeleton::N_JOINTS];
+        for j in joints.iter() {
+            if !has_state.contains(j) {
+                f.states[j.index()] = TrackingState::Tracked;
             }
-            Column::Time => {}
         }
-        cols.push(col);
+        for (k, (col, field)) in cols.iter().zip(&fields).enumerate() {
+            let what = || format!("column {} ({})", k + 1, self.names[k]);
+            match *col {
+                Column::Time => f.time = parse_number(path, line_no, field, &what)?,
+                Column::Coord(j, axis) => {
+                    if !field.trim().is_empty() {
+                        coords[j.index()][axis] = Some(parse_number(path, line_no, field, &what)?);
+                    }
+                }
+                Column::State(j) => {
+                    f.states[j.index()] = TrackingState::parse(field).ok_or_else(|| {
+                        Error::parse(
+                            path,
+                            line_no,
+                            format!("{}: {:?} is not a tracking state", what(), field.trim()),
+                        )
+                    })?;
+                }
+            }
+        }
+        for j in joints.iter() {
+            match coords[j.index()] {
+                [Some(x), Some(y), Some(z)] => f.positions[j.index()] = Vec3::new(x, y, z),
+                _ if f.states[j.index()] == TrackingState::NotTracked => {}
+                _ => {
+                    return Err(Error::parse(
+                        path,
+                        line_no,
+                        format!("joint {}: missing coordinate for a tracked joint", j.name()),
+                    ))
+                }
+            }
+        }
+        Ok(f)
     }
-    if !cols.iter().any(|c| matches!(c, Column::Time)) {
-        return Err(Error::parse(path, hline + 1, "header has no `time` column"));
-    }
-    parse_rows(path, header, lines, cols, joints, has_state)
 }
 
 /// One header name to the value it holds.
@@ -104,81 +197,6 @@ fn header_column(path: &Path, line: usize, name: &str) -> Result<Column> {
     })
 }
 
-fn parse_rows<'a>(
-    path: &Path,
-    header: &str,
-    lines: impl Iterator<Item = (usize, &'a str)>,
-    cols: Vec<Column>,
-    joints: JointMask,
-    has_state: JointMask,
-) -> Result<Sequence> {
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let mut seq = Sequence::new(
-        joints,
-        SourceInfo {
-            format: "skelfix-csv".into(),
-            joint_set: "kinect-v2".into(),
-        },
-    );
-    for (ln, line) in lines {
-        let line_no = ln + 1;
-        let fields: Vec<&str> = line.split(',').collect();
-        if fields.len() != cols.len() {
-            return Err(Error::parse(
-                path,
-                line_no,
-                format!(
-                    "{} fields, but the header has {} columns",
-                    fields.len(),
-                    cols.len()
-                ),
-            ));
-        }
-        let mut f = Frame::default();
-        let mut coords = [[None::<f64>; 3]; crate::skeleton::N_JOINTS];
-        for j in joints.iter() {
-            if !has_state.contains(j) {
-                f.states[j.index()] = TrackingState::Tracked;
-            }
-        }
-        for (k, (col, field)) in cols.iter().zip(&fields).enumerate() {
-            let what = || format!("column {} ({})", k + 1, names[k]);
-            match *col {
-                Column::Time => f.time = parse_number(path, line_no, field, &what)?,
-                Column::Coord(j, axis) => {
-                    if !field.trim().is_empty() {
-                        coords[j.index()][axis] = Some(parse_number(path, line_no, field, &what)?);
-                    }
-                }
-                Column::State(j) => {
-                    f.states[j.index()] = TrackingState::parse(field).ok_or_else(|| {
-                        Error::parse(
-                            path,
-                            line_no,
-                            format!("{}: {:?} is not a tracking state", what(), field.trim()),
-                        )
-                    })?;
-                }
-            }
-        }
-        for j in joints.iter() {
-            match coords[j.index()] {
-                [Some(x), Some(y), Some(z)] => f.positions[j.index()] = Vec3::new(x, y, z),
-                _ if f.states[j.index()] == TrackingState::NotTracked => {}
-                _ => {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!("joint {}: missing coordinate for a tracked joint", j.name()),
-                    ))
-                }
-            }
-        }
-        seq.frames.push(f);
-    }
-    super::check_read(path, seq)
-}
-
 /// Writes the canonical CSV with the joints the sequence carries: all or nothing (see
 /// [`super::write_atomic`]); a non-finite value is an error and nothing is written.
 pub fn write(path: &Path, seq: &Sequence) -> Result<()> {
@@ -187,25 +205,36 @@ pub fn write(path: &Path, seq: &Sequence) -> Result<()> {
 }
 
 pub fn to_string(seq: &Sequence) -> String {
+    let mut s = header(seq.joints);
+    for f in &seq.frames {
+        push_row(&mut s, f, seq.joints);
+    }
+    s
+}
+
+/// The comment and header lines for `joints`, each ending in a newline.
+pub(crate) fn header(joints: JointMask) -> String {
     let mut s = String::from("# skelfix-csv 1; units: metres, seconds; state: 0 not tracked, 1 inferred, 2 tracked\ntime");
-    for j in seq.joints.iter() {
+    for j in joints.iter() {
         let n = j.name();
         let _ = write!(s, ",{n}_x,{n}_y,{n}_z,{n}_state");
     }
     s.push('\n');
-    for f in &seq.frames {
-        let _ = write!(s, "{:.6}", f.time);
-        for j in seq.joints.iter() {
-            match f.get(j) {
-                Some(p) => {
-                    let _ = write!(s, ",{:.6},{:.6},{:.6},{}", p.x, p.y, p.z, f.state(j).code());
-                }
-                None => s.push_str(",,,,0"),
-            }
-        }
-        s.push('\n');
-    }
     s
+}
+
+/// Appends one frame's row (with its newline).
+pub(crate) fn push_row(s: &mut String, f: &Frame, joints: JointMask) {
+    let _ = write!(s, "{:.6}", f.time);
+    for j in joints.iter() {
+        match f.get(j) {
+            Some(p) => {
+                let _ = write!(s, ",{:.6},{:.6},{:.6},{}", p.x, p.y, p.z, f.state(j).code());
+            }
+            None => s.push_str(",,,,0"),
+        }
+    }
+    s.push('\n');
 }
 
 #[cfg(test)]

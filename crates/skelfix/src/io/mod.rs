@@ -49,6 +49,7 @@
 pub mod azure_kinect;
 pub mod bvh;
 pub mod csv;
+pub mod frames;
 pub mod joint_map;
 pub mod jsonl;
 pub mod kinect_json;
@@ -324,27 +325,38 @@ pub fn check_read(path: &Path, seq: Sequence) -> Result<Sequence> {
 /// unreadable, or silently wrong. Names the frame and joint.
 pub(crate) fn check_writable(path: &Path, seq: &Sequence) -> Result<()> {
     for (i, f) in seq.frames.iter().enumerate() {
-        if !f.time.is_finite() {
-            return Err(Error::format(
-                path,
-                format!("frame {i}: time {} is not finite; nothing written", f.time),
-            ));
-        }
-        for j in seq.joints.iter() {
-            if let Some(p) = f.get(j) {
-                if !p.is_finite() {
-                    return Err(Error::format(
-                        path,
-                        format!(
-                            "frame {i} (t = {} s), joint {}: position ({}, {}, {}) is not finite; nothing written",
-                            f.time,
-                            j.name(),
-                            p.x,
-                            p.y,
-                            p.z
-                        ),
-                    ));
-                }
+        check_writable_frame(path, i, f, seq.joints)?;
+    }
+    Ok(())
+}
+
+/// [`check_writable`] for frame `i` alone, over `joints`.
+pub(crate) fn check_writable_frame(
+    path: &Path,
+    i: usize,
+    f: &crate::skeleton::Frame,
+    joints: crate::skeleton::JointMask,
+) -> Result<()> {
+    if !f.time.is_finite() {
+        return Err(Error::format(
+            path,
+            format!("frame {i}: time {} is not finite; nothing written", f.time),
+        ));
+    }
+    for j in joints.iter() {
+        if let Some(p) = f.get(j) {
+            if !p.is_finite() {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "frame {i} (t = {} s), joint {}: position ({}, {}, {}) is not finite; nothing written",
+                        f.time,
+                        j.name(),
+                        p.x,
+                        p.y,
+                        p.z
+                    ),
+                ));
             }
         }
     }
@@ -389,6 +401,28 @@ fn same_file(_: &std::fs::Metadata, _: &std::fs::Metadata) -> bool {
 /// to disk, then renamed over `path`. A symbolic link at `path` is followed, so the link stays
 /// and its target is replaced. On any error the temporary file is removed.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let (target, tmp) = temp_path_for(path)?;
+    let result = (|| {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, &target)?;
+        sync_parent(&target);
+        Ok(())
+    })();
+    result.map_err(|e: std::io::Error| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+/// Where [`write_atomic`] (and [`frames::FrameWriter`]) write `path`: the file replaced (a
+/// symbolic link's target), and a fresh temporary name beside it.
+pub(crate) fn temp_path_for(path: &Path) -> Result<(PathBuf, PathBuf)> {
     let target: PathBuf = match std::fs::symlink_metadata(path) {
         Ok(m) if m.file_type().is_symlink() => {
             std::fs::canonicalize(path).map_err(|e| Error::io(path, e))?
@@ -407,26 +441,19 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, &target)?;
-        // The rename itself is durable only once the folder is; some file systems refuse to
-        // sync a folder, which loses nothing written so far.
-        if let Ok(d) = std::fs::File::open(&dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    result.map_err(|e: std::io::Error| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
+    Ok((target, tmp))
+}
+
+/// The rename itself is durable only once the folder is; some file systems refuse to sync a
+/// folder, which loses nothing written so far.
+pub(crate) fn sync_parent(target: &Path) {
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if let Ok(d) = std::fs::File::open(&dir) {
+        let _ = d.sync_all();
+    }
 }
 
 /// Writes a sequence in a writable format, chosen by the file name (`.csv`, `.jsonl` or

@@ -4,6 +4,7 @@
 
 pub mod baselines;
 pub mod drnn;
+pub mod file;
 pub mod fusion;
 pub mod guard_config;
 pub mod guarded;
@@ -44,7 +45,7 @@ pub const WORKING_RATE_HZ: f64 = 30.0;
 /// [`crate::skeleton::resample`]).
 pub fn at_working_rate(seq: &Sequence) -> Result<Option<Sequence>> {
     match seq.rate() {
-        Some(rate) if (rate - WORKING_RATE_HZ).abs() > 0.05 * WORKING_RATE_HZ => {
+        Some(rate) if off_working_rate(rate) => {
             let opts = crate::skeleton::ResampleOptions {
                 rate: WORKING_RATE_HZ,
                 ..Default::default()
@@ -53,6 +54,11 @@ pub fn at_working_rate(seq: &Sequence) -> Result<Option<Sequence>> {
         }
         _ => Ok(None),
     }
+}
+
+/// A rate (Hz) more than 5% from [`WORKING_RATE_HZ`]: [`at_working_rate`] resamples it.
+pub fn off_working_rate(rate: f64) -> bool {
+    (rate - WORKING_RATE_HZ).abs() > 0.05 * WORKING_RATE_HZ
 }
 
 /// Which frame times a refined recording is written at.

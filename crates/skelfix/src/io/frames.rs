@@ -1,0 +1,333 @@
+//! Frame-at-a-time reading and writing of the two line formats (canonical CSV, JSON Lines), so
+//! a recording of any length goes through in constant memory (`refine` uses this; see
+//! [`crate::refine::file`]).
+//!
+//! [`FrameReader`] yields the frames [`super::read`] would put in the sequence, with the same
+//! checks ([`super::check_read`]: increasing finite times, finite coordinates within range);
+//! [`FrameWriter`] writes what [`super::write`] would, byte for byte, through a temporary file
+//! renamed over the output only when complete. Only plain UTF-8 (or ASCII) files stream: a
+//! gzip or UTF-16 file, or any other format, is read whole as before ([`streamable`]).
+
+use super::{csv, jsonl, Format, ReadOptions, MAX_COORD_M, MAX_TIME_S};
+use crate::skeleton::{Frame, JointId, JointMask};
+use crate::{Error, Result};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::{Path, PathBuf};
+
+/// The format `path` streams as (`None`: read it whole). A forced `--format` of CSV or JSON
+/// Lines streams; otherwise the name decides (`.csv`, `.jsonl`, `.ndjson`) and the first
+/// non-blank line confirms it as [`super::detect`] would: a `;` in a `.csv` is another
+/// sensor's export, MediaPipe landmarks in a `.jsonl` are MediaPipe.
+pub fn streamable(path: &Path, opts: &ReadOptions) -> Result<Option<Format>> {
+    if path.is_dir() {
+        return Ok(None);
+    }
+    let mut head = [0u8; 4];
+    let n = {
+        let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        f.read(&mut head).map_err(|e| Error::io(path, e))?
+    };
+    let head = &head[..n];
+    let wrapped = head.starts_with(&[0x1f, 0x8b])
+        || head.starts_with(&[0xFF, 0xFE])
+        || head.starts_with(&[0xFE, 0xFF])
+        || head.contains(&0);
+    if wrapped {
+        return Ok(None);
+    }
+    if let Some(f) = opts.format {
+        return Ok(matches!(f, Format::Csv | Format::Jsonl).then_some(f));
+    }
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let by_name = if name.ends_with(".csv") {
+        Format::Csv
+    } else if name.ends_with(".jsonl") || name.ends_with(".ndjson") {
+        Format::Jsonl
+    } else {
+        return Ok(None);
+    };
+    let mut first = String::new();
+    let mut r = BufReader::new(std::fs::File::open(path).map_err(|e| Error::io(path, e))?);
+    loop {
+        first.clear();
+        // A first line too long or not UTF-8 is left to the whole-file reader to report.
+        match (&mut r).take(1 << 20).read_line(&mut first) {
+            Ok(0) => return Ok(None),
+            Ok(_) if first.trim().is_empty() => continue,
+            Ok(_) => break,
+            Err(_) => return Ok(None),
+        }
+    }
+    let other = match by_name {
+        Format::Csv => first.contains(';'),
+        _ => first.contains("\"landmarks\"") || first.contains("\"left_shoulder\""),
+    };
+    Ok((!other).then_some(by_name))
+}
+
+/// Checks one frame as [`super::check_read`] checks a sequence (`prev`: the previous frame's
+/// time), with the same messages.
+fn check_frame(path: &Path, i: usize, f: &Frame, prev: f64) -> Result<()> {
+    let seq_error = |joint, message| {
+        let e = Error::Sequence {
+            frame: i,
+            joint,
+            message,
+        };
+        Error::format(path, e.to_string())
+    };
+    if !f.time.is_finite() {
+        return Err(seq_error(None, format!("time is {}", f.time)));
+    }
+    if f.time <= prev {
+        return Err(seq_error(
+            None,
+            format!("time {} s does not increase (previous {} s)", f.time, prev),
+        ));
+    }
+    for j in JointId::ALL {
+        if f.states[j.index()].has_position() && !f.positions[j.index()].is_finite() {
+            return Err(seq_error(
+                Some(j.name()),
+                format!("position {:?} is not finite", f.positions[j.index()]),
+            ));
+        }
+    }
+    if f.time.abs() > MAX_TIME_S {
+        return Err(Error::format(
+            path,
+            format!(
+                "frame {i}: time {} s is out of range (|t| <= {MAX_TIME_S:e} s)",
+                f.time
+            ),
+        ));
+    }
+    for j in JointId::ALL {
+        if let Some(p) = f.get(j) {
+            let m = p.x.abs().max(p.y.abs()).max(p.z.abs());
+            if m > MAX_COORD_M {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "frame {i}, joint {}: coordinate {m:e} m is out of range (|v| <= {MAX_COORD_M:e} m)",
+                        j.name()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The frames of a canonical CSV or JSON Lines file, one line at a time.
+pub struct FrameReader {
+    path: PathBuf,
+    lines: std::io::Lines<BufReader<std::fs::File>>,
+    line_no: usize,
+    csv: Option<csv::Layout>,
+    frames: usize,
+    prev: f64,
+    /// JSON Lines: the joints named so far; CSV: the header's.
+    joints: JointMask,
+}
+
+impl FrameReader {
+    /// Opens `path` as `format` ([`Format::Csv`] or [`Format::Jsonl`]); a CSV's header is read
+    /// here.
+    pub fn open(path: &Path, format: Format) -> Result<FrameReader> {
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let mut r = FrameReader {
+            path: path.to_path_buf(),
+            lines: BufReader::with_capacity(1 << 16, file).lines(),
+            line_no: 0,
+            csv: None,
+            frames: 0,
+            prev: f64::NEG_INFINITY,
+            joints: JointMask::EMPTY,
+        };
+        match format {
+            Format::Jsonl => {}
+            Format::Csv => {
+                let (n, header) = r
+                    .next_line(csv::is_skipped)?
+                    .ok_or_else(|| Error::format(path, "no header row"))?;
+                let layout = csv::Layout::parse(path, n, &header)?;
+                r.joints = layout.joints;
+                r.csv = Some(layout);
+            }
+            other => {
+                return Err(Error::config(
+                    "format",
+                    other.id(),
+                    "only csv and jsonl are read a frame at a time",
+                ))
+            }
+        }
+        Ok(r)
+    }
+
+    /// The next line `skip` does not pass over, with its 1-based number.
+    fn next_line(&mut self, skip: fn(&str) -> bool) -> Result<Option<(usize, String)>> {
+        for line in self.lines.by_ref() {
+            self.line_no += 1;
+            let mut line = line.map_err(|e| match e.kind() {
+                std::io::ErrorKind::InvalidData => {
+                    Error::format(&self.path, format!("line {}: not UTF-8 text", self.line_no))
+                }
+                _ => Error::io(&self.path, e),
+            })?;
+            if self.line_no == 1 {
+                if let Some(rest) = line.strip_prefix('\u{feff}') {
+                    line = rest.to_string();
+                }
+            }
+            if !skip(&line) {
+                return Ok(Some((self.line_no, line)));
+            }
+        }
+        Ok(None)
+    }
+
+    /// The joints seen so far (all of a CSV's from the start).
+    pub fn joints(&self) -> JointMask {
+        self.joints
+    }
+
+    /// Frames read so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// The next frame, checked.
+    pub fn next_frame(&mut self) -> Result<Option<Frame>> {
+        let f = match self.csv.is_some() {
+            true => {
+                let Some((n, line)) = self.next_line(csv::is_skipped)? else {
+                    return Ok(None);
+                };
+                let layout = self.csv.as_ref().expect("a CSV reader has its layout");
+                layout.parse_row(&self.path, n, &line)?
+            }
+            false => {
+                let Some((n, line)) = self.next_line(|l| l.trim().is_empty())? else {
+                    return Ok(None);
+                };
+                let (f, mask) = jsonl::parse_line(&self.path, n, &line)?;
+                self.joints = JointMask(self.joints.0 | mask.0);
+                f
+            }
+        };
+        check_frame(&self.path, self.frames, &f, self.prev)?;
+        self.prev = f.time;
+        self.frames += 1;
+        Ok(Some(f))
+    }
+}
+
+/// Writes frames as CSV (`.csv`) or JSON Lines (`.jsonl`, `.ndjson`) to a temporary file in the
+/// output's folder, renamed over the output by [`FrameWriter::finish`]; dropped unfinished
+/// (an error on the way), it removes the temporary file and the output is untouched.
+pub struct FrameWriter {
+    path: PathBuf,
+    target: PathBuf,
+    tmp: PathBuf,
+    out: Option<std::io::BufWriter<std::fs::File>>,
+    csv: bool,
+    joints: JointMask,
+    frames: usize,
+    line: String,
+}
+
+/// Whether `path` names an output [`FrameWriter`] writes.
+pub fn writes_streamed(path: &Path) -> bool {
+    let name = path.to_string_lossy().to_ascii_lowercase();
+    name.ends_with(".csv") || name.ends_with(".jsonl") || name.ends_with(".ndjson")
+}
+
+impl FrameWriter {
+    /// Starts `path` with the columns of `joints` (a CSV's header; JSON Lines writes each
+    /// frame's joints of `joints` that have a position, as [`jsonl::write`] does).
+    pub fn create(path: &Path, joints: JointMask) -> Result<FrameWriter> {
+        if !writes_streamed(path) {
+            return Err(Error::format(
+                path,
+                "a frame-at-a-time output is .csv or .jsonl",
+            ));
+        }
+        let csv = path
+            .to_string_lossy()
+            .to_ascii_lowercase()
+            .ends_with(".csv");
+        let (target, tmp) = super::temp_path_for(path)?;
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| Error::io(path, e))?;
+        let mut w = FrameWriter {
+            path: path.to_path_buf(),
+            target,
+            tmp,
+            out: Some(std::io::BufWriter::with_capacity(1 << 16, file)),
+            csv,
+            joints,
+            frames: 0,
+            line: String::with_capacity(4096),
+        };
+        if csv {
+            let header = csv::header(joints);
+            w.put(header.as_bytes())?;
+        }
+        Ok(w)
+    }
+
+    fn put(&mut self, bytes: &[u8]) -> Result<()> {
+        let out = self
+            .out
+            .as_mut()
+            .expect("an unfinished writer has its file");
+        out.write_all(bytes).map_err(|e| Error::io(&self.path, e))
+    }
+
+    /// Appends one frame; a non-finite time or coordinate is an error (nothing is written).
+    pub fn write(&mut self, f: &Frame) -> Result<()> {
+        super::check_writable_frame(&self.path, self.frames, f, self.joints)?;
+        self.line.clear();
+        if self.csv {
+            csv::push_row(&mut self.line, f, self.joints);
+        } else {
+            self.line.push_str(&jsonl::frame_to_line(f, self.joints));
+            self.line.push('\n');
+        }
+        let line = std::mem::take(&mut self.line);
+        let r = self.put(line.as_bytes());
+        self.line = line;
+        self.frames += 1;
+        r
+    }
+
+    /// Flushes to disk and renames the file over the output.
+    pub fn finish(mut self) -> Result<()> {
+        let out = self.out.take().expect("finished once");
+        let file = out
+            .into_inner()
+            .map_err(|e| Error::io(&self.path, e.into_error()))?;
+        file.sync_all().map_err(|e| Error::io(&self.path, e))?;
+        drop(file);
+        std::fs::rename(&self.tmp, &self.target).map_err(|e| Error::io(&self.path, e))?;
+        super::sync_parent(&self.target);
+        Ok(())
+    }
+}
+
+impl Drop for FrameWriter {
+    fn drop(&mut self) {
+        if self.out.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
