@@ -271,4 +271,34 @@ fn main() {
     for l in stats.lines() {
         println!("  {l}");
     }
+    // The README's load table, one row. The stream's latency line reads
+    // "latency in->out median A us, p99 B us, max C us; refine median D us, p99 E us".
+    let latency = stats
+        .lines()
+        .find(|l| l.contains("latency in->out"))
+        .unwrap_or("");
+    let (e2e, step) = latency.split_once(';').unwrap_or((latency, ""));
+    let field = |part: &str, key: &str| {
+        part.split(key)
+            .nth(1)
+            .and_then(|r| r.split(',').next())
+            .map_or("n/a".to_string(), |v| v.trim().to_string())
+    };
+    println!();
+    println!("| load | frames back / sent | round trip median / p99 | stream in->out median / p99 | refine step median / p99 | stream peak RSS |");
+    println!("|---|---|---|---|---|---|");
+    println!(
+        "| {} bodies x {} Hz x {} s, UDP, {} | {got} / {total} | {:.2} / {:.2} ms | {} / {} | {} / {} | {} |",
+        o.bodies,
+        o.rate,
+        o.seconds,
+        o.method.as_deref().unwrap_or("kf-guarded"),
+        quantile(&lat, 0.5) * 1e3,
+        quantile(&lat, 0.99) * 1e3,
+        field(e2e, "median "),
+        field(e2e, "p99 "),
+        field(step, "median "),
+        field(step, "p99 "),
+        hwm_live.map_or("n/a".into(), |kb| format!("{:.1} MB", kb as f64 / 1024.0))
+    );
 }

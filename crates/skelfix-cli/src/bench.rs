@@ -13,6 +13,7 @@ use skelfix::refine::methods::{self, BuildInputs, MethodFamily};
 use skelfix::refine::Refiner;
 use skelfix::rng::Rng;
 use skelfix::skeleton::{Frame, TrackingState, PAPER_JOINTS};
+use skelfix::stream::{StreamConfig, StreamRefiner};
 use skelfix::training::drnn::{pdrnn_series, vdrnn_series};
 use skelfix::training::objective::Objective;
 use skelfix::training::windows::{Normalizer, SeriesPair, WindowSet};
@@ -84,6 +85,43 @@ fn latency(r: &mut dyn Refiner, input: &[Frame]) -> Result<(f64, f64)> {
     Ok((med, p99))
 }
 
+/// The live path in one process, no network: six bodies' frames interleaved as a Kinect v2
+/// sends them, through `skelfix stream`'s refiner (one state per body) with the default
+/// method; the time of each push, and the process's peak memory.
+fn stream_latency(input: &[Frame], model: Option<&std::path::Path>) -> Result<()> {
+    const BODIES: u64 = 6;
+    let factory = crate::stream::method_factory(methods::DEFAULT_METHOD, model)?;
+    let mut sr = StreamRefiner::new(StreamConfig::default(), factory)?;
+    for f in input {
+        for b in 0..BODIES {
+            std::hint::black_box(sr.push(Some(b), f, f.valid_mask())?);
+        }
+    }
+    let s = sr.stats().latency.summary();
+    let us = |v: Option<f64>| v.map_or("n/a".into(), |s| format!("{:.1}", s * 1e6));
+    println!(
+        "\nstream refiner, {BODIES} interleaved bodies x {} frames, {} ({})",
+        input.len(),
+        methods::DEFAULT_METHOD,
+        if model.is_some() {
+            "--model"
+        } else {
+            "shipped model"
+        }
+    );
+    println!("| frames | push median (us) | push p99 (us) | peak RSS (MB) |");
+    println!("|---|---|---|---|");
+    println!(
+        "| {} | {} | {} | {} |",
+        s.count,
+        us(s.median_s),
+        us(s.p99_s),
+        crate::stream::peak_rss_kb()
+            .map_or("n/a".into(), |kb| format!("{:.1}", kb as f64 / 1024.0))
+    );
+    Ok(())
+}
+
 pub fn run(a: BenchArgs) -> Result<()> {
     let (pnet, vnet) = match &a.model {
         Some(m) => {
@@ -106,6 +144,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "| vdrnn (pdrnn + vdrnn) | {} + {} | {m:.1} | {p:.1} |",
         pnet.window, vnet.window
     );
+    stream_latency(&input, a.model.as_deref())?;
     // Every tracker, on real test-split frames: the soft-KNN search prunes with the previous
     // frame's neighbours, so its speed depends on real motion, not random poses.
     if let (Some(m), Some(d)) = (&a.model, &a.dataset) {

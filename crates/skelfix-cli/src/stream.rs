@@ -484,7 +484,7 @@ fn read_udp(p: &mut Pipeline, spec: &Spec, idle_exit: Option<f64>) -> Result<()>
 }
 
 /// Peak resident memory of this process (Linux `VmHWM`), kB.
-fn peak_rss_kb() -> Option<u64> {
+pub fn peak_rss_kb() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     line.split_whitespace().nth(1)?.parse().ok()

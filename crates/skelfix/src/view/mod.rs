@@ -53,10 +53,10 @@ pub struct Track {
     pub seq: Sequence,
 }
 
-/// Frames a page takes over all its tracks: about 60 bytes a frame in the page, so 2 million
-/// frames (18 minutes of three tracks at 30 Hz) is a 120 MB page, past what a browser tab
-/// handles well.
-pub const MAX_PAGE_FRAMES: usize = 2_000_000;
+/// Frames a page takes over all its tracks: about 340 bytes a frame in the page (measured on
+/// a 25-joint recording), so 200,000 frames (37 minutes of three tracks at 30 Hz) is a 70 MB
+/// page, about what a browser tab still opens quickly.
+pub const MAX_PAGE_FRAMES: usize = 200_000;
 
 /// The first colour of each role, then further colours for further tracks of a role (sRGB hex).
 /// Tests look for these exact colours in screenshots, so skeletons are drawn without blending.
@@ -212,7 +212,9 @@ pub fn page(title: &str, tracks: &[Track], layout: Layout) -> Result<String> {
         return Err(Error::config(
             "frames",
             total,
-            format!("a page shows at most {MAX_PAGE_FRAMES} frames in all; cut the recordings shorter (e.g. with `skelfix convert`)"),
+            format!(
+                "a page shows at most {MAX_PAGE_FRAMES} frames in all; show shorter recordings"
+            ),
         ));
     }
     let reference = refs.first().map(|t| &t.seq);
