@@ -8,6 +8,7 @@ mod inspect;
 mod methods;
 mod osc;
 mod progress;
+mod realtime;
 mod report;
 mod simulate;
 mod stream;

@@ -26,6 +26,7 @@
 
 use crate::eval::{fusion_data, load_model, method_parser};
 use crate::osc::{osc_decode, osc_encode};
+use crate::realtime::Pacer;
 use crate::ws::{WsServer, WsStats};
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -288,30 +289,6 @@ struct Pipeline {
     pace: Option<Pacer>,
 }
 
-/// `--realtime`: holds each frame until its time since the first frame has passed on the wall
-/// clock. A frame earlier than the first (the recording restarted) starts the clock anew.
-struct Pacer {
-    origin: Option<(Instant, f64)>,
-}
-
-impl Pacer {
-    fn wait(&mut self, t: f64) {
-        let (start, t0) = match self.origin {
-            Some((start, t0)) if t >= t0 => (start, t0),
-            _ => {
-                self.origin = Some((Instant::now(), t));
-                return;
-            }
-        };
-        if let Some(left) = Duration::try_from_secs_f64(t - t0)
-            .ok()
-            .and_then(|d| (start + d).checked_duration_since(Instant::now()))
-        {
-            std::thread::sleep(left);
-        }
-    }
-}
-
 fn warn(count: &mut u64, what: &str, msg: impl std::fmt::Display) {
     *count += 1;
     if *count <= MAX_WARNINGS {
@@ -528,7 +505,7 @@ pub fn run(a: StreamArgs) -> Result<()> {
         warned_invalid: 0,
         warned_full: 0,
         warned_refiner: 0,
-        pace: a.realtime.then_some(Pacer { origin: None }),
+        pace: a.realtime.then(Pacer::new),
     };
     let read = match &input {
         Spec::Stdio => read_stdin(&mut p),

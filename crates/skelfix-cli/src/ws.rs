@@ -136,7 +136,11 @@ fn serve(
 ) -> Result<()> {
     stream.set_nodelay(true)?;
     stream.set_write_timeout(Some(WRITE_TIMEOUT))?;
-    let head = peek_head(&stream)?;
+    // A browser opens spare connections it may never use: one that sends no request ends
+    // quietly.
+    let Ok(head) = peek_head(&stream) else {
+        return Ok(());
+    };
     let upgrade = head.lines().any(|l| {
         let l = l.to_ascii_lowercase();
         l.starts_with("upgrade:") && l.contains("websocket")

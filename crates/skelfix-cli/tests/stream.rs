@@ -275,3 +275,44 @@ fn bad_lines_are_counted_not_fatal() {
     );
     assert!(err.contains("<stdin>:31") && err.contains("Hed"), "{err}");
 }
+
+/// `--realtime` takes each frame at its own time: a 1.5 s recording takes at least that long,
+/// and comes out the same as taken at once; a file whose time restarts (two recordings one
+/// after the other) plays on from the restart instead of waiting.
+#[test]
+fn realtime_replays_at_the_frame_times_with_the_same_output() {
+    let d = tmp("realtime");
+    let input = fixture(&d, "rec", 1, 46);
+    let (want, _) = stream_stdin(&input);
+    let run = |input: &Path| {
+        let start = Instant::now();
+        let o = bin()
+            .args(["stream", "--method", "kalman-cv", "--realtime"])
+            .stdin(std::fs::File::open(input).unwrap())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out: Vec<String> = String::from_utf8(o.stdout)
+            .unwrap()
+            .lines()
+            .map(str::to_string)
+            .collect();
+        (out, start.elapsed())
+    };
+    let (got, took) = run(&input);
+    assert_same(&got, &want);
+    assert!(
+        took >= Duration::from_millis(1450),
+        "took {took:?} for 1.5 s of frames"
+    );
+    // Twice the recording: 3 s of frames, not 1.5 s and then a wait for the earlier times.
+    let twice = d.join("twice.jsonl");
+    let text = std::fs::read_to_string(&input).unwrap();
+    std::fs::write(&twice, format!("{text}{text}")).unwrap();
+    let (got, took) = run(&twice);
+    assert_eq!(got.len(), 92);
+    assert!(
+        took >= Duration::from_millis(2900) && took < Duration::from_secs(30),
+        "took {took:?}"
+    );
+}

@@ -190,6 +190,26 @@ fn a_bad_frame_late_in_a_streamed_file_leaves_the_output_as_it_was() {
         );
         assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous output\n");
     }
+    // One line past the reader's limit is refused by its number, not taken into memory.
+    let long = d.join("long.jsonl");
+    let mut text = std::fs::read_to_string(&jsonl).unwrap();
+    text.push_str(&" ".repeat(io::frames::MAX_LINE + 1));
+    text.push('\n');
+    std::fs::write(&long, text).unwrap();
+    let mut r = refiner("kalman-cv", &model);
+    let e = refine_file(
+        r.as_mut(),
+        &long,
+        &ReadOptions::default(),
+        &out,
+        OutputTimes::Input,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("long.jsonl:121") && e.contains("longer than"),
+        "{e}"
+    );
     let leftovers: Vec<_> = std::fs::read_dir(&d)
         .unwrap()
         .filter_map(|e| e.ok())

@@ -123,10 +123,14 @@ fn check_frame(path: &Path, i: usize, f: &Frame, prev: f64) -> Result<()> {
     Ok(())
 }
 
+/// The longest line read (a 25-joint frame is about 2 kB as JSON, 0.8 kB as CSV), so one
+/// broken line cannot take the memory the streaming path saves.
+pub const MAX_LINE: usize = 1 << 20;
+
 /// The frames of a canonical CSV or JSON Lines file, one line at a time.
 pub struct FrameReader {
     path: PathBuf,
-    lines: std::io::Lines<BufReader<std::fs::File>>,
+    reader: BufReader<std::fs::File>,
     line_no: usize,
     csv: Option<csv::Layout>,
     frames: usize,
@@ -142,7 +146,7 @@ impl FrameReader {
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
         let mut r = FrameReader {
             path: path.to_path_buf(),
-            lines: BufReader::with_capacity(1 << 16, file).lines(),
+            reader: BufReader::with_capacity(1 << 16, file),
             line_no: 0,
             csv: None,
             frames: 0,
@@ -170,15 +174,35 @@ impl FrameReader {
         Ok(r)
     }
 
-    /// The next line `skip` does not pass over, with its 1-based number.
+    /// The next line `skip` does not pass over, with its 1-based number (without its line
+    /// end, as `str::lines` gives it).
     fn next_line(&mut self, skip: fn(&str) -> bool) -> Result<Option<(usize, String)>> {
-        for line in self.lines.by_ref() {
+        let mut buf = Vec::new();
+        loop {
+            buf.clear();
+            let n = (&mut self.reader)
+                .take(MAX_LINE as u64 + 1)
+                .read_until(b'\n', &mut buf)
+                .map_err(|e| Error::io(&self.path, e))?;
+            if n == 0 {
+                return Ok(None);
+            }
             self.line_no += 1;
-            let mut line = line.map_err(|e| match e.kind() {
-                std::io::ErrorKind::InvalidData => {
-                    Error::format(&self.path, format!("line {}: not UTF-8 text", self.line_no))
+            if buf.len() > MAX_LINE {
+                return Err(Error::parse(
+                    &self.path,
+                    self.line_no,
+                    format!("line longer than {MAX_LINE} bytes"),
+                ));
+            }
+            if buf.last() == Some(&b'\n') {
+                buf.pop();
+                if buf.last() == Some(&b'\r') {
+                    buf.pop();
                 }
-                _ => Error::io(&self.path, e),
+            }
+            let mut line = String::from_utf8(std::mem::take(&mut buf)).map_err(|_| {
+                Error::format(&self.path, format!("line {}: not UTF-8 text", self.line_no))
             })?;
             if self.line_no == 1 {
                 if let Some(rest) = line.strip_prefix('\u{feff}') {
@@ -189,7 +213,6 @@ impl FrameReader {
                 return Ok(Some((self.line_no, line)));
             }
         }
-        Ok(None)
     }
 
     /// The joints seen so far (all of a CSV's from the start).
