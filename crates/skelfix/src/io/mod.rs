@@ -56,6 +56,7 @@ pub mod kinect_v1;
 pub mod krajjat;
 pub mod mediapipe;
 pub mod ntu;
+pub mod plug_in_gait;
 pub mod text;
 pub mod trc;
 pub mod ui_prmd;

@@ -289,16 +289,11 @@ pub fn vicon_joint_mask() -> JointMask {
     kinect_joint_mask()
 }
 
-/// Joint centres from markers, metres, lab frame, times `i / 100` s. A joint is `NotTracked` in
-/// a frame where a marker it needs is missing. The mapping (SOURCE.md): hip joint centres by
-/// Harrington et al.'s regression (J. Biomech. 40, 2007) from pelvis width and depth;
-/// SpineBase their midpoint; SpineMid = (T10 + STRN) / 2; SpineShoulder = (C7 + CLAV) / 2;
-/// Head = the head markers' centroid; Neck 35% of the way from SpineShoulder to Head; Shoulder =
-/// SHO 50 mm down the thorax; Elbow = ELB 40 mm medial; Wrist = (WRA + WRB) / 2; Knee = KNE
-/// 55 mm medial; Ankle = ANK 40 mm medial; Foot = TOE. Medial is along the thorax's (arms) or
-/// pelvis's (legs) left-right axis.
+/// Joint centres from markers, metres, lab frame, times `i / 100` s, by the Plug-in Gait
+/// mapping every optical mocap reader shares ([`super::plug_in_gait`]: Harrington hips,
+/// medial offsets for elbow, knee and ankle). A joint is `NotTracked` in a frame where a
+/// marker it needs is missing.
 pub fn vicon_joint_centres(markers: &ViconMarkers) -> Sequence {
-    use JointId::*;
     let mut seq = Sequence::new(
         vicon_joint_mask(),
         SourceInfo {
@@ -306,118 +301,15 @@ pub fn vicon_joint_centres(markers: &ViconMarkers) -> Sequence {
             joint_set: "plug-in-gait-markers".into(),
         },
     );
-    let mk = |f: &[Option<Vec3>; 39], n: &str| f[marker(n)];
     for (i, f) in markers.frames.iter().enumerate() {
         let mut out = Frame::at(i as f64 / VICON_RATE);
-        let mut put = |j: JointId, p: Option<Vec3>| {
-            if let Some(p) = p {
-                out.set(j, p, TrackingState::Tracked);
-            }
+        let by_name = |n: &str| {
+            VICON_MARKERS
+                .iter()
+                .position(|m| m.eq_ignore_ascii_case(n))
+                .and_then(|k| f[k])
         };
-        // Pelvis frame and hip joint centres.
-        let pelvis = (|| {
-            let (la, ra, lp, rp) = (
-                mk(f, "LASI")?,
-                mk(f, "RASI")?,
-                mk(f, "LPSI")?,
-                mk(f, "RPSI")?,
-            );
-            let o = (la + ra) * 0.5;
-            let back = (lp + rp) * 0.5;
-            let left = (la - ra).normalized();
-            let up = (o - back).cross(left).normalized();
-            let fwd = left.cross(up).normalized();
-            let pw = (la - ra).norm() * 1000.0;
-            let pd = (o - back).norm() * 1000.0;
-            // Harrington 2007, mm from the ASIS midpoint: x anterior, y lateral, z superior.
-            let hx = -0.24 * pd - 9.9;
-            let hy = 0.33 * pw + 7.3;
-            let hz = -0.30 * pw - 10.9;
-            let hjc = |side: f64| o + (fwd * hx + left * (side * hy) + up * hz) * 0.001;
-            Some((hjc(1.0), hjc(-1.0), left))
-        })();
-        let (hip_l, hip_r, pelvis_left) = match pelvis {
-            Some((l, r, a)) => (Some(l), Some(r), Some(a)),
-            None => (None, None, None),
-        };
-        put(HipLeft, hip_l);
-        put(HipRight, hip_r);
-        put(SpineBase, hip_l.zip(hip_r).map(|(l, r)| (l + r) * 0.5));
-        let spine_mid = mk(f, "T10").zip(mk(f, "STRN")).map(|(a, b)| (a + b) * 0.5);
-        let spine_sh = mk(f, "C7").zip(mk(f, "CLAV")).map(|(a, b)| (a + b) * 0.5);
-        put(SpineMid, spine_mid);
-        put(SpineShoulder, spine_sh);
-        let head =
-            (|| Some((mk(f, "LFHD")? + mk(f, "RFHD")? + mk(f, "LBHD")? + mk(f, "RBHD")?) * 0.25))();
-        put(Head, head);
-        put(Neck, spine_sh.zip(head).map(|(s, h)| s + (h - s) * 0.35));
-        let down = spine_sh.zip(spine_mid).map(|(s, m)| (m - s).normalized());
-        let thorax_left = mk(f, "LSHO")
-            .zip(mk(f, "RSHO"))
-            .map(|(l, r)| (l - r).normalized());
-        for (side, sho, elb, wra, wrb, kne, ank, toe, js) in [
-            (
-                1.0,
-                "LSHO",
-                "LELB",
-                "LWRA",
-                "LWRB",
-                "LKNE",
-                "LANK",
-                "LTOE",
-                [
-                    ShoulderLeft,
-                    ElbowLeft,
-                    WristLeft,
-                    KneeLeft,
-                    AnkleLeft,
-                    FootLeft,
-                ],
-            ),
-            (
-                -1.0,
-                "RSHO",
-                "RELB",
-                "RWRA",
-                "RWRB",
-                "RKNE",
-                "RANK",
-                "RTOE",
-                [
-                    ShoulderRight,
-                    ElbowRight,
-                    WristRight,
-                    KneeRight,
-                    AnkleRight,
-                    FootRight,
-                ],
-            ),
-        ] {
-            put(js[0], mk(f, sho).zip(down).map(|(s, d)| s + d * 0.050));
-            put(
-                js[1],
-                mk(f, elb)
-                    .zip(thorax_left)
-                    .map(|(e, l)| e - l * (side * 0.040)),
-            );
-            put(
-                js[2],
-                mk(f, wra).zip(mk(f, wrb)).map(|(a, b)| (a + b) * 0.5),
-            );
-            put(
-                js[3],
-                mk(f, kne)
-                    .zip(pelvis_left)
-                    .map(|(k, l)| k - l * (side * 0.055)),
-            );
-            put(
-                js[4],
-                mk(f, ank)
-                    .zip(pelvis_left)
-                    .map(|(a, l)| a - l * (side * 0.040)),
-            );
-            put(js[5], mk(f, toe));
-        }
+        super::plug_in_gait::joint_centres(&by_name, &mut out);
         seq.frames.push(out);
     }
     seq
