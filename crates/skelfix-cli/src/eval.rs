@@ -214,7 +214,7 @@ pub struct RefineArgs {
     pub method: String,
     /// A recording in any supported format.
     pub input: PathBuf,
-    /// Output: .csv or .jsonl.
+    /// Output, format by extension: .csv, .jsonl, .trc, .c3d or .bvh.
     #[arg(short, long)]
     pub out: PathBuf,
     /// Frame times of the output when the input is not at 30 Hz: the input's own (the same

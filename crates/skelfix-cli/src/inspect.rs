@@ -129,7 +129,8 @@ pub fn inspect(a: InspectArgs) -> Result<()> {
 pub struct ConvertArgs {
     /// A recording in any supported format.
     pub input: PathBuf,
-    /// Output file: .csv (canonical CSV) or .jsonl (JSON Lines).
+    /// Output file, format by extension: .csv (canonical CSV), .jsonl (JSON Lines), .trc,
+    /// .c3d (points in mm) or .bvh (fixed-bone skeleton, centimetres).
     #[arg(short, long)]
     pub out: PathBuf,
     /// Resample to this rate (Hz) first: anti-aliased when downsampling, gaps up to 0.25 s bridged.

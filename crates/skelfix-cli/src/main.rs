@@ -31,7 +31,7 @@ struct Cli {
 enum Command {
     /// Describe a recording: format, joints, rate, tracking states, bone lengths, jerk.
     Inspect(inspect::InspectArgs),
-    /// Convert a recording in any supported format to canonical CSV or JSON Lines.
+    /// Convert a recording in any supported format to CSV, JSON Lines, TRC, C3D or BVH.
     Convert(inspect::ConvertArgs),
     /// Build a paired Kinect/mocap dataset from a public source.
     #[command(subcommand)]

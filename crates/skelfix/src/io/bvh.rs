@@ -17,6 +17,9 @@
 //! A joint with two `CHANNELS` lines, a ROOT/JOINT name used twice (an End Site name only when
 //! the joint map uses it), and two BVH joints the map sends to the same Kinect joint are errors
 //! naming the line or joints.
+//!
+//! Writing ([`write`], [`to_text`]): the motion on a skeleton with fixed (median) bone lengths,
+//! rotations solved from the positions; see `bvh/write.rs` for the choices and their bounds.
 
 use super::joint_map::JointMap;
 use super::text::{parse_number, read_text};
@@ -24,6 +27,9 @@ use crate::math::{Mat3, Vec3};
 use crate::skeleton::{Frame, JointMask, Sequence, SourceInfo, TrackingState};
 use crate::{Error, Result};
 use std::path::Path;
+
+mod write;
+pub use write::{to_text, write};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Channel {

@@ -7,7 +7,7 @@
 //! | `jsonl` | [`jsonl`] JSON Lines stream | yes | yes |
 //! | `ui-prmd-kinect` | [`ui_prmd`] positions + angles, FK | yes | |
 //! | `ui-prmd-vicon` | [`ui_prmd`] markers to joint centres | yes | |
-//! | `bvh` | [`bvh`] hierarchy + motion, FK, units, joint maps | yes | |
+//! | `bvh` | [`bvh`] hierarchy + motion, FK, units, joint maps | yes | yes |
 //! | `kinect-json` | [`kinect_json`] SDK body frames (file or folder) | yes | |
 //! | `krajjat-tsv` | [`krajjat`] TSV with a key/value header | yes | |
 //! | `ntu` | [`ntu`] NTU RGB+D `.skeleton` | yes | |
@@ -16,6 +16,7 @@
 //! | `kinect-v1-csv` | [`kinect_v1`] Kinect v1 SDK `;`-separated skeletons | yes | |
 //! | `mediapipe` | [`mediapipe`] MediaPipe Pose world landmarks, JSON Lines | yes | |
 //! | `trc` | [`trc`] OpenSim / Pose2Sim marker trajectories | yes | yes |
+//! | `c3d` | [`c3d`] optical mocap points (C3D), Plug-in Gait to joint centres | yes | yes |
 //!
 //! # Bad input
 //!
@@ -48,7 +49,9 @@
 
 pub mod azure_kinect;
 pub mod bvh;
+pub mod c3d;
 pub mod csv;
+mod fixed_rate;
 pub mod joint_map;
 pub mod jsonl;
 pub mod kinect_json;
@@ -85,6 +88,7 @@ pub enum Format {
     KinectV1Csv,
     MediaPipe,
     Trc,
+    C3d,
 }
 
 impl Format {
@@ -103,12 +107,13 @@ impl Format {
             Format::KinectV1Csv => "kinect-v1-csv",
             Format::MediaPipe => "mediapipe",
             Format::Trc => "trc",
+            Format::C3d => "c3d",
         }
     }
     pub fn from_id(id: &str) -> Option<Format> {
         Format::ALL.into_iter().find(|f| f.id() == id)
     }
-    pub const ALL: [Format; 13] = [
+    pub const ALL: [Format; 14] = [
         Format::Csv,
         Format::Jsonl,
         Format::UiPrmdKinect,
@@ -122,6 +127,7 @@ impl Format {
         Format::KinectV1Csv,
         Format::MediaPipe,
         Format::Trc,
+        Format::C3d,
     ];
 }
 
@@ -160,6 +166,9 @@ pub fn detect(path: &Path) -> Result<Format> {
     }
     if stem.ends_with(".trc") {
         return Ok(Format::Trc);
+    }
+    if stem.ends_with(".c3d") {
+        return Ok(Format::C3d);
     }
     if stem.ends_with(".tsv") {
         return Ok(Format::KrajjatTsv);
@@ -263,6 +272,7 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Sequence> {
         Format::KinectV1Csv => kinect_v1::read(path, opts.joint_map.as_ref(), opts.frame_rate_hz),
         Format::MediaPipe => mediapipe::read(path),
         Format::Trc => trc::read(path, opts.joint_map.as_ref()),
+        Format::C3d => c3d::read(path, opts.joint_map.as_ref()),
     }
 }
 
@@ -430,8 +440,8 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// Writes a sequence in a writable format, chosen by the file name (`.csv`, `.jsonl` or
-/// `.trc`).
+/// Writes a sequence in a writable format, chosen by the file name (`.csv`, `.jsonl`, `.trc`,
+/// `.c3d` or `.bvh`).
 pub fn write(path: &Path, seq: &Sequence) -> Result<()> {
     let name = path.to_string_lossy().to_ascii_lowercase();
     if name.ends_with(".jsonl") || name.ends_with(".ndjson") {
@@ -440,10 +450,14 @@ pub fn write(path: &Path, seq: &Sequence) -> Result<()> {
         csv::write(path, seq)
     } else if name.ends_with(".trc") {
         trc::write(path, seq)
+    } else if name.ends_with(".c3d") {
+        c3d::write(path, seq)
+    } else if name.ends_with(".bvh") {
+        bvh::write(path, seq)
     } else {
         Err(Error::format(
             path,
-            "output must end in .csv, .jsonl or .trc",
+            "output must end in .csv, .jsonl, .trc, .c3d or .bvh",
         ))
     }
 }
@@ -478,7 +492,7 @@ mod tests {
 
     #[test]
     fn every_format_is_listed_once() {
-        assert_eq!(Format::ALL.len(), 13);
+        assert_eq!(Format::ALL.len(), 14);
         for f in Format::ALL {
             assert_eq!(Format::from_id(f.id()), Some(f));
         }

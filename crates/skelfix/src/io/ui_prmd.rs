@@ -309,7 +309,7 @@ pub fn vicon_joint_centres(markers: &ViconMarkers) -> Sequence {
                 .position(|m| m.eq_ignore_ascii_case(n))
                 .and_then(|k| f[k])
         };
-        super::plug_in_gait::joint_centres(&by_name, &mut out);
+        super::plug_in_gait::joint_centres(&by_name, Default::default(), &mut out);
         seq.frames.push(out);
     }
     seq

@@ -1,0 +1,186 @@
+//! C3D optical motion capture (c3d.org): 3-D points with residuals, read through the `c3dio`
+//! crate, written here.
+//!
+//! **Reading.** The header and the parameters `c3dio` sizes its tables from are checked against
+//! the file first ([`check`]); `c3dio` then parses the bytes, and a panic inside it (it does
+//! unchecked arithmetic on some fields) becomes an error naming the file. Points come out in
+//! metres from `POINT:UNITS` (`mm`, `cm`, `m`); a point whose residual is negative (C3D's
+//! "invalid", stored by Vicon as x = y = z = 0, residual -1) is missing in that frame. Times
+//! are `(first frame - 1 + i) / POINT:RATE` seconds, so a trimmed trial keeps its place in the
+//! take. Labels are matched without a `Subject:` prefix, case-insensitively. Which Kinect v2
+//! joints come out:
+//! - with a joint map ([`super::ReadOptions::joint_map`]): each mapped label is its joint;
+//! - labels that are all Kinect v2 joint names (what [`write`] writes): each point is its joint;
+//! - otherwise the Plug-in Gait marker set and Vicon's FULLBODY variants, through the mapping
+//!   every optical reader shares ([`super::plug_in_gait`]: the lab's `HJC`/`KJC`/`AJC` virtual
+//!   points when present, else Harrington hips, condyle and malleolus midpoints, ...).
+//!
+//! The joints a file yields are those placed in at least one frame; a file that places none is
+//! an error asking for a joint map. Coordinates stay in the lab's frame (Vicon: z up).
+//!
+//! **Writing** (for Vicon Nexus, Visual3D, OpenSim, ezc3d, Mokka): Intel byte order, float
+//! data, one point per joint the sequence carries, labelled with its Kinect v2 name in
+//! `JointType` order, `POINT:UNITS = mm` (metres x 1000), `POINT:RATE` the sequence's median rate
+//! (irregular frame times are resampled first, see [`super::fixed_rate`]), `POINT:SCALE = -1`,
+//! residual 0 for a joint with a position and -1 (x = y = z = 0) for one not tracked; first
+//! frame 1, so read back the times start at 0; no analog channels. Tracked and inferred are not
+//! told apart (C3D has no such state). At most 65535 frames (the header's 16-bit frame
+//! numbers). The file is written here rather than by `c3dio` 0.8's writer, whose files
+//! ezc3d refuses and the `c3d` Python package reads past the end of (no parameter-section key,
+//! no last-parameter mark, a float residual word that cannot hold -1).
+
+use super::joint_map::JointMap;
+use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
+use crate::{Error, Result, Vec3};
+use std::path::Path;
+
+mod check;
+mod write;
+pub use write::{to_bytes, write};
+
+pub fn read(path: &Path, map: Option<&JointMap>) -> Result<Sequence> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse(path, &bytes, map)
+}
+
+/// How labels become joints.
+enum Naming {
+    /// Point k is joint `slots[k]`.
+    Direct(Vec<Option<JointId>>, String),
+    PlugInGait,
+}
+
+/// A label without a `Subject:` prefix and padding.
+fn bare(label: &str) -> &str {
+    label.rsplit(':').next().unwrap_or(label).trim()
+}
+
+/// In-memory twin of [`read`]: the file's bytes, its path only for messages.
+pub fn parse(path: &Path, bytes: &[u8], map: Option<&JointMap>) -> Result<Sequence> {
+    let header = check::check(path, bytes)?;
+    let c3d = std::panic::catch_unwind(|| c3dio::C3d::from_bytes(bytes).map_err(|e| e.to_string()))
+        .map_err(|_| {
+            Error::format(
+                path,
+                "not a readable C3D file: the C3D parser failed on its structure",
+            )
+        })?
+        .map_err(|e| Error::format(path, format!("not a readable C3D file: {e}")))?;
+    let pts = &c3d.points;
+    let units: String = pts
+        .units
+        .iter()
+        .collect::<String>()
+        .trim()
+        .to_ascii_lowercase();
+    let scale = match units.as_str() {
+        "mm" => 0.001,
+        "cm" => 0.01,
+        "m" => 1.0,
+        _ => {
+            return Err(Error::format(
+                path,
+                format!("POINT:UNITS {units:?} is not mm, cm or m"),
+            ))
+        }
+    };
+    let rate = f64::from(pts.frame_rate);
+    if !(rate.is_finite() && rate > 0.0 && rate <= 1.0e5) {
+        return Err(Error::format(
+            path,
+            format!("point rate {rate} Hz is not a frame rate"),
+        ));
+    }
+    let labels: Vec<&str> = pts.labels.iter().map(|l| bare(l)).collect();
+    let columns = pts.cols().min(header.points);
+    if labels.len() < columns {
+        return Err(Error::format(
+            path,
+            format!("{} point labels for {columns} points", labels.len()),
+        ));
+    }
+    let naming = naming(path, &labels[..columns], map)?;
+    let joint_set = match &naming {
+        Naming::Direct(_, name) => name.clone(),
+        Naming::PlugInGait => "plug-in-gait-markers".to_string(),
+    };
+    let mut seq = Sequence::new(
+        JointMask::EMPTY,
+        SourceInfo {
+            format: "c3d".into(),
+            joint_set,
+        },
+    );
+    let sources = super::plug_in_gait::Sources::of(&labels[..columns]);
+    let mut markers: Vec<Option<Vec3>> = vec![None; columns];
+    for i in 0..pts.rows() {
+        for (k, m) in markers.iter_mut().enumerate() {
+            let p = pts[i][k];
+            let v = Vec3::new(
+                f64::from(p.point[0]),
+                f64::from(p.point[1]),
+                f64::from(p.point[2]),
+            ) * scale;
+            *m = (p.residual >= 0.0 && v.is_finite()).then_some(v);
+        }
+        let mut f = Frame::at((header.first_frame.saturating_sub(1) + i) as f64 / rate);
+        match &naming {
+            Naming::Direct(slots, _) => {
+                for (k, j) in slots.iter().enumerate() {
+                    if let (Some(j), Some(p)) = (j, markers[k]) {
+                        f.set(*j, p, TrackingState::Tracked);
+                    }
+                }
+            }
+            Naming::PlugInGait => {
+                let by_name = |n: &str| {
+                    labels[..columns]
+                        .iter()
+                        .position(|l| l.eq_ignore_ascii_case(n))
+                        .and_then(|k| markers[k])
+                };
+                super::plug_in_gait::joint_centres(&by_name, sources, &mut f);
+            }
+        }
+        seq.joints = JointMask(seq.joints.0 | f.valid_mask().0);
+        seq.frames.push(f);
+    }
+    if seq.joints.is_empty() {
+        return Err(Error::format(
+            path,
+            format!(
+                "no Kinect v2 joint could be placed from points {}: pass a joint map (--joint-map FILE)",
+                labels.iter().take(8).copied().collect::<Vec<_>>().join(", ")
+            ),
+        ));
+    }
+    super::check_read(path, seq)
+}
+
+fn naming(path: &Path, labels: &[&str], map: Option<&JointMap>) -> Result<Naming> {
+    let direct = |m: &JointMap| -> Result<Naming> {
+        let mut slots: Vec<Option<JointId>> = Vec::with_capacity(labels.len());
+        for l in labels {
+            let j = m.lookup(l);
+            if let Some(j) = j {
+                if let Some(prev) = slots.iter().position(|s| *s == Some(j)) {
+                    return Err(Error::format(
+                        path,
+                        format!("points {:?} and {l:?} both give {}", labels[prev], j.name()),
+                    ));
+                }
+            }
+            slots.push(j);
+        }
+        Ok(Naming::Direct(slots, m.name.clone()))
+    };
+    if let Some(m) = map {
+        return direct(m);
+    }
+    if labels.iter().all(|l| JointId::from_name(l).is_some()) {
+        if let Some(m) = JointMap::builtin("kinect-v2") {
+            return direct(&m);
+        }
+    }
+    Ok(Naming::PlugInGait)
+}

@@ -1,0 +1,289 @@
+//! What a C3D file's header and parameters claim, checked against the file before `c3dio`
+//! parses it. `c3dio` sizes its point and analog tables from these counts and does unchecked
+//! arithmetic on them (a last frame before the first, a data block before the parameters, an
+//! `ANALOG:USED` the header's sample count cannot hold): here each count is checked against
+//! the bytes that exist, so nothing it allocates is larger than a small multiple of the file.
+//!
+//! Layout (C3D User Guide, c3d.org): a 512-byte header block (16-bit words: word 1 byte 0 the
+//! parameter block, byte 1 the key 0x50; 2 points; 3 analog samples per frame; 4 first frame;
+//! 5 last frame; 7-8 scale, negative for float data; 9 data start block; 10 analog samples per
+//! channel per frame), parameter blocks from block 2 (4 bytes: first block, key, block count,
+//! processor 0x54 Intel / 0x55 DEC / 0x56 SGI), then the data.
+
+use crate::{Error, Result};
+use std::path::Path;
+
+/// The header's counts, as checked.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Header {
+    pub points: usize,
+    pub first_frame: usize,
+}
+
+/// Most records a parameter section is walked for (real files have a few hundred).
+const MAX_PARAMETER_RECORDS: usize = 10_000;
+
+fn fail(path: &Path, what: impl Into<String>) -> Error {
+    Error::format(path, format!("not a readable C3D file: {}", what.into()))
+}
+
+/// Checks the header and the parameters `c3dio` sizes or subtracts with.
+pub(super) fn check(path: &Path, b: &[u8]) -> Result<Header> {
+    if b.len() < 1024 {
+        return Err(fail(
+            path,
+            format!(
+                "{} bytes, less than a header and one parameter block",
+                b.len()
+            ),
+        ));
+    }
+    if b[1] != 0x50 {
+        return Err(fail(
+            path,
+            format!("header key {:#04x}, expected 0x50", b[1]),
+        ));
+    }
+    if b[0] != 2 {
+        return Err(fail(
+            path,
+            format!("parameters at block {}; only block 2 is supported", b[0]),
+        ));
+    }
+    let processor = match b[512 + 3] {
+        0x54 => Processor::Intel,
+        0x55 => Processor::Dec,
+        0x56 => Processor::Sgi,
+        p => {
+            return Err(fail(
+                path,
+                format!("processor type {p:#04x} is not 0x54, 0x55 or 0x56"),
+            ))
+        }
+    };
+    let big_endian = processor == Processor::Sgi;
+    let word = |i: usize| -> usize {
+        let pair = [b[2 * i - 2], b[2 * i - 1]];
+        usize::from(if big_endian {
+            u16::from_be_bytes(pair)
+        } else {
+            u16::from_le_bytes(pair)
+        })
+    };
+    let (points, analog, first, last, data_start, per_channel) =
+        (word(2), word(3), word(4), word(5), word(9), word(10));
+    let float = processor.f32([b[12], b[13], b[14], b[15]]) < 0.0;
+    if points == 0 {
+        return Err(fail(path, "the header lists no 3-D points"));
+    }
+    if data_start < 3 || 512 * (data_start - 1) > b.len() {
+        return Err(fail(
+            path,
+            format!(
+                "data start block {data_start} is not after the parameters within the file's {} blocks",
+                b.len().div_ceil(512)
+            ),
+        ));
+    }
+    if last < first {
+        return Err(fail(
+            path,
+            format!("last frame {last} is before the first frame {first}"),
+        ));
+    }
+    if analog > 0 && (per_channel == 0 || analog % per_channel != 0) {
+        return Err(fail(
+            path,
+            format!("{analog} analog samples per frame are not a whole number of channels of {per_channel} samples"),
+        ));
+    }
+    let frames = last - first + 1;
+    let (point_bytes, analog_bytes) = if float { (16, 4) } else { (8, 2) };
+    let frame_bytes = points * point_bytes + analog * analog_bytes;
+    let data_bytes = b.len() - 512 * (data_start - 1);
+    if frames * frame_bytes > data_bytes {
+        return Err(fail(
+            path,
+            format!(
+                "the header says {frames} frames of {frame_bytes} bytes, the data hold {} (truncated?)",
+                data_bytes / frame_bytes
+            ),
+        ));
+    }
+    let params = Parameters::walk(&b[512..512 * (data_start - 1)], processor);
+    let channels = params.first_number("ANALOG", "USED").unwrap_or(0.0);
+    if channels < 0.0 || channels * per_channel as f64 > analog as f64 {
+        return Err(fail(
+            path,
+            format!("ANALOG:USED {channels} channels of {per_channel} samples do not fit the header's {analog} analog samples per frame"),
+        ));
+    }
+    for key in ["FRAMES", "LONG_FRAMES"] {
+        if let Some(v) = params.first_number("POINT", key) {
+            if !(0.0..=f64::from(u32::MAX)).contains(&v) {
+                return Err(fail(path, format!("POINT:{key} {v} is not a frame count")));
+            }
+        }
+    }
+    if let Some(v) = params.first_number("EVENT", "USED") {
+        if v < 0.0 {
+            return Err(fail(path, format!("EVENT:USED {v} is negative")));
+        }
+    }
+    // A field number is two words, low then high (high 0 or 1 in files under 131070 frames).
+    let field = |name: &str| -> Result<Option<usize>> {
+        let Some(v) = params.integers("TRIAL", name) else {
+            return Ok(None);
+        };
+        match v.as_slice() {
+            [lo, hi] if (0..=1).contains(hi) => {
+                Ok(Some(*lo as u16 as usize + *hi as usize * 65535))
+            }
+            [_, hi] => Err(fail(
+                path,
+                format!("TRIAL:{name} high word {hi} is not 0 or 1"),
+            )),
+            _ => Ok(None),
+        }
+    };
+    if let (Some(s), Some(e)) = (field("ACTUAL_START_FIELD")?, field("ACTUAL_END_FIELD")?) {
+        if e < s {
+            return Err(fail(
+                path,
+                format!("TRIAL:ACTUAL_END_FIELD {e} is before ACTUAL_START_FIELD {s}"),
+            ));
+        }
+    }
+    Ok(Header {
+        points,
+        first_frame: first,
+    })
+}
+
+/// How the file stores numbers: integers little-endian except on SGI; floats IEEE except DEC's
+/// F-floats (words swapped, exponent biased by two more).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Processor {
+    Intel,
+    Dec,
+    Sgi,
+}
+
+impl Processor {
+    fn f32(self, q: [u8; 4]) -> f32 {
+        match self {
+            Processor::Intel => f32::from_le_bytes(q),
+            Processor::Sgi => f32::from_be_bytes(q),
+            Processor::Dec => f32::from_le_bytes([q[2], q[3], q[0], q[1]]) / 4.0,
+        }
+    }
+}
+
+/// One parameter record: group id, name, type (-1 char, 1 byte, 2 int16, 4 float), data.
+struct Record<'a> {
+    group: i8,
+    name: String,
+    kind: i8,
+    data: &'a [u8],
+}
+
+/// The records a parameter section holds, as far as they are well formed.
+struct Parameters<'a> {
+    groups: Vec<(i8, String)>,
+    records: Vec<Record<'a>>,
+    processor: Processor,
+}
+
+impl<'a> Parameters<'a> {
+    fn walk(s: &'a [u8], processor: Processor) -> Parameters<'a> {
+        let mut out = Parameters {
+            groups: Vec::new(),
+            records: Vec::new(),
+            processor,
+        };
+        let mut pos = 4;
+        for _ in 0..MAX_PARAMETER_RECORDS {
+            let (Some(&len), Some(&id)) = (s.get(pos), s.get(pos + 1)) else {
+                break;
+            };
+            let name_len = usize::from((len as i8).unsigned_abs());
+            if name_len == 0 {
+                break;
+            }
+            let Some(name) = s.get(pos + 2..pos + 2 + name_len) else {
+                break;
+            };
+            let name = String::from_utf8_lossy(name).trim().to_ascii_uppercase();
+            let at = pos + 2 + name_len;
+            let Some(next) = s.get(at..at + 2).map(|w| out.i16(w)) else {
+                break;
+            };
+            let id = id as i8;
+            if id < 0 {
+                out.groups.push((-id, name));
+            } else if let (Some(&kind), Some(&dims)) = (s.get(at + 2), s.get(at + 3)) {
+                let dims_at = at + 4;
+                // Up to 255 dimensions of up to 255: the product can overflow; such a record
+                // cannot fit the section anyway.
+                let size = s
+                    .get(dims_at..dims_at + usize::from(dims))
+                    .and_then(|d| {
+                        d.iter()
+                            .try_fold(1usize, |acc, &x| acc.checked_mul(usize::from(x)))
+                    })
+                    .unwrap_or(usize::MAX);
+                let kind = kind as i8;
+                let start = dims_at + usize::from(dims);
+                let bytes = size.saturating_mul(usize::from(kind.unsigned_abs()));
+                if let Some(data) = start.checked_add(bytes).and_then(|end| s.get(start..end)) {
+                    out.records.push(Record {
+                        group: id,
+                        name,
+                        kind,
+                        data,
+                    });
+                }
+            }
+            if next <= 0 {
+                break;
+            }
+            pos = at + next as usize;
+        }
+        out
+    }
+
+    fn i16(&self, w: &[u8]) -> i16 {
+        let pair = [w[0], w[1]];
+        if self.processor == Processor::Sgi {
+            i16::from_be_bytes(pair)
+        } else {
+            i16::from_le_bytes(pair)
+        }
+    }
+
+    fn find(&self, group: &str, name: &str) -> Option<&Record<'a>> {
+        let id = self.groups.iter().find(|(_, g)| g == group)?.0;
+        self.records
+            .iter()
+            .find(|r| r.group == id && r.name == name)
+    }
+
+    fn integers(&self, group: &str, name: &str) -> Option<Vec<i16>> {
+        let r = self.find(group, name)?;
+        (r.kind == 2).then(|| r.data.chunks_exact(2).map(|w| self.i16(w)).collect())
+    }
+
+    /// The first value of an integer (read as `c3dio` does, unsigned) or float parameter.
+    fn first_number(&self, group: &str, name: &str) -> Option<f64> {
+        let r = self.find(group, name)?;
+        match r.kind {
+            2 => r.data.get(..2).map(|w| f64::from(self.i16(w) as u16)),
+            1 => r.data.first().map(|&x| f64::from(x)),
+            4 => r
+                .data
+                .get(..4)
+                .map(|q| f64::from(self.processor.f32([q[0], q[1], q[2], q[3]]))),
+            _ => None,
+        }
+    }
+}
