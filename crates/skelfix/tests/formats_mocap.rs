@@ -90,6 +90,11 @@ fn c3d_round_trips() {
     assert!(max < 1e-6, "max {max}");
     assert_eq!(n, 40 * 25 - 1);
     assert!(r.frames[3].get(JointId::WristLeft).is_none());
+    // A file whose data are shorter than a block is padded to one and reads back.
+    let one = fixed_bone_motion(1, 30.0, None);
+    let b = c3d::to_bytes(&f, &one).unwrap();
+    assert_eq!(b.len() % 512, 0);
+    assert_eq!(c3d::parse(&f, &b, None).unwrap().len(), 1);
     // Irregular times (a dropped frame) are written on the median rate's grid.
     let mut gap = s.clone();
     gap.frames.remove(10);
@@ -135,6 +140,25 @@ fn c3d_refuses_bad_headers_with_the_file_named() {
             let _ = c3d::parse(p, &b, None);
         }
     }
+}
+
+/// The fuzzer's C3D finds (`fuzz/regressions/c3d/`) are refused by the reader's own checks,
+/// before `c3dio` parses them: not by the catch of a panic inside it, which is the last line.
+#[test]
+fn c3d_fuzz_finds_are_caught_by_the_checks() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/c3d");
+    let mut n = 0;
+    for f in std::fs::read_dir(&dir).unwrap().flatten() {
+        let bytes = std::fs::read(f.path()).unwrap();
+        let e = c3d::parse(&f.path(), &bytes, None).unwrap_err().to_string();
+        assert!(
+            !e.contains("the C3D parser failed"),
+            "{}: {e}",
+            f.path().display()
+        );
+        n += 1;
+    }
+    assert!(n >= 3, "{n} regression inputs");
 }
 
 #[test]

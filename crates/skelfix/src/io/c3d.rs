@@ -1,9 +1,13 @@
 //! C3D optical motion capture (c3d.org): 3-D points with residuals, read through the `c3dio`
 //! crate, written here.
 //!
-//! **Reading.** The header and the parameters `c3dio` sizes its tables from are checked against
-//! the file first ([`check`]); `c3dio` then parses the bytes, and a panic inside it (it does
-//! unchecked arithmetic on some fields) becomes an error naming the file. Points come out in
+//! **Reading.** The header, and the parameter section walked as `c3dio` walks it, are checked
+//! against the file first (`c3d/check.rs`: counts against the bytes that exist, every record
+//! inside the section, at most 52 events), so `c3dio` neither allocates by an unchecked count
+//! nor indexes past the file (with them, the `c3d` fuzz target found no panic in 449,000 runs;
+//! before they were complete it found one in these checks and two in `c3dio`, kept as
+//! regression inputs). `c3dio` then parses the bytes; a panic inside it all the same becomes
+//! an error naming the file. Points come out in
 //! metres from `POINT:UNITS` (`mm`, `cm`, `m`); a point whose residual is negative (C3D's
 //! "invalid", stored by Vicon as x = y = z = 0, residual -1) is missing in that frame. Times
 //! are `(first frame - 1 + i) / POINT:RATE` seconds, so a trimmed trial keeps its place in the
@@ -23,7 +27,8 @@
 //! `JointType` order, `POINT:UNITS = mm` (metres x 1000), `POINT:RATE` the sequence's median rate
 //! (irregular frame times are resampled first, see [`super::fixed_rate`]), `POINT:SCALE = -1`,
 //! residual 0 for a joint with a position and -1 (x = y = z = 0) for one not tracked; first
-//! frame 1, so read back the times start at 0; no analog channels. Tracked and inferred are not
+//! frame 1, so read back the times start at 0; no analog channels; the file is padded to whole
+//! 512-byte blocks. Tracked and inferred are not
 //! told apart (C3D has no such state). At most 65535 frames (the header's 16-bit frame
 //! numbers). The file is written here rather than by `c3dio` 0.8's writer, whose files
 //! ezc3d refuses and the `c3d` Python package reads past the end of (no parameter-section key,

@@ -22,6 +22,11 @@ pub(super) struct Header {
 
 /// Most records a parameter section is walked for (real files have a few hundred).
 const MAX_PARAMETER_RECORDS: usize = 10_000;
+/// Most events `c3dio` 0.8 reads without indexing past the header block (times from byte
+/// 304, four bytes each).
+const MAX_EVENTS: i16 = 52;
+/// Largest group id accepted (real files number a dozen groups from 1).
+const MAX_GROUP_ID: u8 = 100;
 
 fn fail(path: &Path, what: impl Into<String>) -> Error {
     Error::format(path, format!("not a readable C3D file: {}", what.into()))
@@ -110,7 +115,8 @@ pub(super) fn check(path: &Path, b: &[u8]) -> Result<Header> {
             ),
         ));
     }
-    let params = Parameters::walk(&b[512..512 * (data_start - 1)], processor);
+    let params =
+        Parameters::walk(&b[512..512 * (data_start - 1)], processor).map_err(|m| fail(path, m))?;
     let channels = params.first_number("ANALOG", "USED").unwrap_or(0.0);
     if channels < 0.0 || channels * per_channel as f64 > analog as f64 {
         return Err(fail(
@@ -125,9 +131,18 @@ pub(super) fn check(path: &Path, b: &[u8]) -> Result<Header> {
             }
         }
     }
-    if let Some(v) = params.first_number("EVENT", "USED") {
-        if v < 0.0 {
-            return Err(fail(path, format!("EVENT:USED {v} is negative")));
+    // Read signed, as `c3dio` does before sizing its event list with it; it then reads each
+    // event's time from the header block, which has room for 52.
+    if let Some(&v) = params
+        .integers("EVENT", "USED")
+        .as_deref()
+        .and_then(|v| v.first())
+    {
+        if !(0..=MAX_EVENTS).contains(&v) {
+            return Err(fail(
+                path,
+                format!("EVENT:USED {v}: the C3D parser reads at most {MAX_EVENTS} events"),
+            ));
         }
     }
     // A field number is two words, low then high (high 0 or 1 in files under 131070 frames).
@@ -181,7 +196,7 @@ impl Processor {
 
 /// One parameter record: group id, name, type (-1 char, 1 byte, 2 int16, 4 float), data.
 struct Record<'a> {
-    group: i8,
+    group: u8,
     name: String,
     kind: i8,
     data: &'a [u8],
@@ -189,67 +204,113 @@ struct Record<'a> {
 
 /// The records a parameter section holds, as far as they are well formed.
 struct Parameters<'a> {
-    groups: Vec<(i8, String)>,
+    groups: Vec<(u8, String)>,
     records: Vec<Record<'a>>,
     processor: Processor,
 }
 
 impl<'a> Parameters<'a> {
-    fn walk(s: &'a [u8], processor: Processor) -> Parameters<'a> {
+    /// Walks the records as `c3dio` does (from byte 4; each record's next-record offset read
+    /// unsigned from its offset field; a group id of 0 ends the section) and refuses any record
+    /// `c3dio` would index past the section with, or do overflowing arithmetic on: a name, data
+    /// or description running past the end, a dimension product that overflows, a name length
+    /// or group id of -128 (`i8::abs` overflows), a group id above [`MAX_GROUP_ID`] (`c3dio`
+    /// numbers its missing required groups upward from the largest id).
+    fn walk(s: &'a [u8], processor: Processor) -> std::result::Result<Parameters<'a>, String> {
         let mut out = Parameters {
             groups: Vec::new(),
             records: Vec::new(),
             processor,
         };
+        let past = |what: &str, at: usize| {
+            format!("parameter section: {what} at byte {at} runs past its end")
+        };
         let mut pos = 4;
         for _ in 0..MAX_PARAMETER_RECORDS {
-            let (Some(&len), Some(&id)) = (s.get(pos), s.get(pos + 1)) else {
-                break;
-            };
-            let name_len = usize::from((len as i8).unsigned_abs());
-            if name_len == 0 {
-                break;
+            if pos + 1 >= s.len() {
+                return Ok(out);
             }
-            let Some(name) = s.get(pos + 2..pos + 2 + name_len) else {
-                break;
-            };
+            let (len, id) = (s[pos] as i8, s[pos + 1] as i8);
+            if id == 0 {
+                return Ok(out);
+            }
+            if len == i8::MIN || id == i8::MIN {
+                return Err(format!(
+                    "parameter section: record at byte {pos} has a name length or group id of -128"
+                ));
+            }
+            let name_len = usize::from(len.unsigned_abs());
+            let name = s
+                .get(pos + 2..pos + 2 + name_len)
+                .ok_or_else(|| past("a name", pos))?;
             let name = String::from_utf8_lossy(name).trim().to_ascii_uppercase();
             let at = pos + 2 + name_len;
-            let Some(next) = s.get(at..at + 2).map(|w| out.i16(w)) else {
-                break;
-            };
-            let id = id as i8;
-            if id < 0 {
-                out.groups.push((-id, name));
-            } else if let (Some(&kind), Some(&dims)) = (s.get(at + 2), s.get(at + 3)) {
-                let dims_at = at + 4;
-                // Up to 255 dimensions of up to 255: the product can overflow; such a record
-                // cannot fit the section anyway.
-                let size = s
-                    .get(dims_at..dims_at + usize::from(dims))
-                    .and_then(|d| {
-                        d.iter()
-                            .try_fold(1usize, |acc, &x| acc.checked_mul(usize::from(x)))
-                    })
-                    .unwrap_or(usize::MAX);
-                let kind = kind as i8;
-                let start = dims_at + usize::from(dims);
-                let bytes = size.saturating_mul(usize::from(kind.unsigned_abs()));
-                if let Some(data) = start.checked_add(bytes).and_then(|end| s.get(start..end)) {
-                    out.records.push(Record {
-                        group: id,
-                        name,
-                        kind,
-                        data,
-                    });
+            let next = s
+                .get(at..at + 2)
+                .map(|w| out.u16(w))
+                .ok_or_else(|| past("an offset", at))?;
+            let description_at = if id < 0 {
+                if id.unsigned_abs() > MAX_GROUP_ID {
+                    return Err(format!(
+                        "parameter section: group id {} above {MAX_GROUP_ID}",
+                        id.unsigned_abs()
+                    ));
                 }
+                out.groups.push((id.unsigned_abs(), name));
+                at + 2
+            } else {
+                let (&kind, &n_dims) = s
+                    .get(at + 2)
+                    .zip(s.get(at + 3))
+                    .ok_or_else(|| past("a parameter", at))?;
+                let kind = kind as i8;
+                if ![-1, 1, 2, 4].contains(&kind) {
+                    return Err(format!(
+                        "parameter section: data type {kind} at byte {} is not -1, 1, 2 or 4",
+                        at + 2
+                    ));
+                }
+                let dims_at = at + 4;
+                let dims = s
+                    .get(dims_at..dims_at + usize::from(n_dims))
+                    .ok_or_else(|| past("dimensions", dims_at))?;
+                // `c3dio` drops zero dimensions, and ones except for characters.
+                let size = dims
+                    .iter()
+                    .filter(|&&d| d != 0 && (d != 1 || kind == -1))
+                    .try_fold(1usize, |acc, &d| acc.checked_mul(usize::from(d)))
+                    .and_then(|n| n.checked_mul(usize::from(kind.unsigned_abs())))
+                    .ok_or_else(|| {
+                        format!("parameter section: dimensions at byte {dims_at} overflow")
+                    })?;
+                let data_at = dims_at + dims.len();
+                let data = data_at
+                    .checked_add(size)
+                    .and_then(|end| s.get(data_at..end))
+                    .ok_or_else(|| past("parameter data", data_at))?;
+                out.records.push(Record {
+                    group: id.unsigned_abs(),
+                    name,
+                    kind,
+                    data,
+                });
+                data_at + size
+            };
+            let d = *s
+                .get(description_at)
+                .ok_or_else(|| past("a description", description_at))?;
+            if description_at + 1 + usize::from(d) > s.len() {
+                return Err(past("a description", description_at));
             }
-            if next <= 0 {
-                break;
-            }
-            pos = at + next as usize;
+            pos = at + usize::from(next);
         }
-        out
+        Err(format!(
+            "parameter section: more than {MAX_PARAMETER_RECORDS} records"
+        ))
+    }
+
+    fn u16(&self, w: &[u8]) -> u16 {
+        self.i16(w) as u16
     }
 
     fn i16(&self, w: &[u8]) -> i16 {

@@ -201,6 +201,8 @@ pub fn to_bytes(path: &Path, seq: &Sequence) -> Result<Vec<u8>> {
             }
         }
     }
+    // Whole blocks, as C3D files are laid out (and `c3dio` wants the data block complete).
+    out.resize(out.len().div_ceil(BLOCK) * BLOCK, 0);
     Ok(out)
 }
 
