@@ -6,11 +6,14 @@
 //! Every function feeds bytes to the library's in-memory readers and ignores the `Result`: an
 //! error is a correct answer to bad input, a panic or an abort is the bug.
 
-use skelfix::io::{bvh, csv, jsonl, kinect_json, krajjat, ntu, text, ui_prmd, JointMap};
+use skelfix::io::{
+    azure_kinect, bvh, c3d, csv, jsonl, kinect_json, kinect_v1, krajjat, mediapipe, ntu, text, trc,
+    ui_prmd, JointMap,
+};
 use std::path::Path;
 
 /// Every target, by name (the corpus folder names).
-pub const TARGETS: [&str; 11] = [
+pub const TARGETS: [&str; 17] = [
     "csv",
     "jsonl",
     "jsonl_line",
@@ -22,6 +25,12 @@ pub const TARGETS: [&str; 11] = [
     "ntu",
     "model",
     "store",
+    "azure_kinect_csv",
+    "azure_kinect_json",
+    "kinect_v1_csv",
+    "mediapipe",
+    "trc",
+    "c3d",
 ];
 
 /// Runs one target on one input; `false` for an unknown target name.
@@ -38,6 +47,12 @@ pub fn run(target: &str, data: &[u8]) -> bool {
         "ntu" => fuzz_ntu(data),
         "model" => fuzz_model(data),
         "store" => fuzz_store(data),
+        "azure_kinect_csv" => fuzz_azure_kinect_csv(data),
+        "azure_kinect_json" => fuzz_azure_kinect_json(data),
+        "kinect_v1_csv" => fuzz_kinect_v1_csv(data),
+        "mediapipe" => fuzz_mediapipe(data),
+        "trc" => fuzz_trc(data),
+        "c3d" => fuzz_c3d(data),
         _ => return false,
     }
     true
@@ -181,4 +196,55 @@ pub fn fuzz_store(data: &[u8]) {
         fixed.extend_from_slice(&store::fnv1a64(body).to_le_bytes());
         let _ = store::parse(p, &fixed);
     }
+}
+
+/// The main body and a chosen one, under the default map and a user map.
+pub fn fuzz_azure_kinect_csv(data: &[u8]) {
+    if let Some(t) = text_of("fuzz.csv", data) {
+        let p = Path::new("fuzz.csv");
+        let _ = azure_kinect::parse_csv(p, &t, None, None);
+        let _ = azure_kinect::parse_csv(p, &t, None, Some(1));
+    }
+}
+
+pub fn fuzz_azure_kinect_json(data: &[u8]) {
+    if let Some(t) = text_of("fuzz.json", data) {
+        let p = Path::new("fuzz.json");
+        let _ = azure_kinect::parse_json(p, &t, None, None);
+        let _ =
+            azure_kinect::parse_json(p, &t, JointMap::builtin("azure-kinect").as_ref(), Some(1));
+    }
+}
+
+/// At the default rate and at an odd one.
+pub fn fuzz_kinect_v1_csv(data: &[u8]) {
+    if let Some(t) = text_of("fuzz.csv", data) {
+        let p = Path::new("fuzz.csv");
+        let _ = kinect_v1::parse(p, &t, None, None);
+        let _ = kinect_v1::parse(p, &t, None, Some(7.5));
+    }
+}
+
+pub fn fuzz_mediapipe(data: &[u8]) {
+    if let Some(t) = text_of("fuzz.jsonl", data) {
+        let _ = mediapipe::parse(Path::new("fuzz.jsonl"), &t);
+    }
+}
+
+/// By marker names, and under a user map (Pose2Sim-style names onto Kinect joints).
+pub fn fuzz_trc(data: &[u8]) {
+    if let Some(t) = text_of("fuzz.trc", data) {
+        let p = Path::new("fuzz.trc");
+        let _ = trc::parse(p, &t, None);
+        let _ = trc::parse(p, &t, JointMap::builtin("kinect-v1").as_ref());
+    }
+}
+
+/// The C3D reader: its own checks, then `c3dio`. The reader also turns a panic inside
+/// `c3dio` into an error, but under the fuzzer any panic aborts: so this target shows whether
+/// the checks alone keep `c3dio` from panicking.
+pub fn fuzz_c3d(data: &[u8]) {
+    let p = Path::new("fuzz.c3d");
+    let _ = c3d::parse(p, data, None);
+    let _ = c3d::parse(p, data, JointMap::builtin("kinect-v2").as_ref());
 }

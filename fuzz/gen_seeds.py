@@ -202,4 +202,108 @@ def store():
     out = b"SKFXPAIR" + struct.pack("<I", 1) + struct.pack("<Q", len(hdr)) + hdr + body
     return out + struct.pack("<Q", fnv(out))
 put("store", "seed-2reps", store())
+
+# Azure Kinect body tracking: the k4abt joint order (io/azure_kinect.rs K4ABT_JOINTS)
+K4A = ["PELVIS", "SPINE_NAVEL", "SPINE_CHEST", "NECK", "CLAVICLE_LEFT", "SHOULDER_LEFT",
+       "ELBOW_LEFT", "WRIST_LEFT", "HAND_LEFT", "HANDTIP_LEFT", "THUMB_LEFT", "CLAVICLE_RIGHT",
+       "SHOULDER_RIGHT", "ELBOW_RIGHT", "WRIST_RIGHT", "HAND_RIGHT", "HANDTIP_RIGHT",
+       "THUMB_RIGHT", "HIP_LEFT", "KNEE_LEFT", "ANKLE_LEFT", "FOOT_LEFT", "HIP_RIGHT",
+       "KNEE_RIGHT", "ANKLE_RIGHT", "FOOT_RIGHT", "HEAD", "NOSE", "EYE_LEFT", "EAR_LEFT",
+       "EYE_RIGHT", "EAR_RIGHT"]
+def azure_csv(frames, bodies=1):
+    s = "timestamp;body_idx" + "".join(f";{j} ({c})" for j in K4A for c in "cxyz") + "\n"
+    for f in range(frames):
+        for b in range(bodies):
+            s += f"{f * 33333};{b}" + "".join(
+                f";{2 if k % 5 else 1};{1000 * pose(f / 30, k)[0] + 300 * b:.2f};{-1000 * pose(f / 30, k)[1]:.2f};{1000 * pose(f / 30, k)[2]:.2f}"
+                for k in range(32)) + "\n"
+    return s
+put("azure_kinect_csv", "seed-3", azure_csv(3))
+put("azure_kinect_csv", "seed-2bodies", azure_csv(2, 2))
+
+def azure_json(frames):
+    fr = []
+    for f in range(frames):
+        pos = [[round(1000 * c, 2) for c in pose(f / 30, k)] for k in range(32)]
+        fr.append({"frame_id": f, "num_bodies": 1, "timestamp_usec": 1000 + f * 33333,
+                   "bodies": [{"body_id": 1, "joint_orientations": [[1, 0, 0, 0]] * 32,
+                               "joint_positions": pos}]})
+    return json.dumps({"k4abt_sdk_version": "1.1.0", "source_file": "rec.mkv", "start_offset_usec": 0,
+                       "joint_names": [("SPINE_NAVAL" if j == "SPINE_NAVEL" else j) for j in K4A],
+                       "frames": fr})
+put("azure_kinect_json", "seed-3", azure_json(3))
+
+# Kinect v1 (PRECOG): `;`-separated SDK 1.x joints, "x y z" per field, a trailing label
+V1 = ["HipCenter", "Spine", "ShoulderCenter", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft",
+      "HandLeft", "ShoulderRight", "ElbowRight", "WristRight", "HandRight", "HipLeft", "KneeLeft",
+      "AnkleLeft", "FootLeft", "HipRight", "KneeRight", "AnkleRight", "FootRight"]
+def kinect_v1(frames):
+    s = "; ".join(V1) + "\r\n"
+    for f in range(frames):
+        s += ";".join("0 0 0" if f == 1 and j == 7 else "%.4f %.4f %.4f" % pose(f / 30, j) for j in range(20)) + f";{f % 3}\r\n"
+    return s
+put("kinect_v1_csv", "seed-4", kinect_v1(4))
+
+# MediaPipe Pose world landmarks, JSON Lines, by name and as an array
+MP = ["nose", "left_eye_inner", "left_eye", "left_eye_outer", "right_eye_inner", "right_eye",
+      "right_eye_outer", "left_ear", "right_ear", "mouth_left", "mouth_right", "left_shoulder",
+      "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist", "left_pinky",
+      "right_pinky", "left_index", "right_index", "left_thumb", "right_thumb", "left_hip",
+      "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle", "left_heel",
+      "right_heel", "left_foot_index", "right_foot_index"]
+def mp_lm(t, k):
+    x, y, z = pose(t, k)
+    return {"x": round(x, 4), "y": round(-y, 4), "z": round(z - 2.2, 4), "visibility": 0.9 if k % 7 else 0.3, "presence": 0.95}
+put("mediapipe", "seed-names", "\n".join(json.dumps({"time": f / 30, "landmarks": {n: mp_lm(f / 30, k) for k, n in enumerate(MP)}}) for f in range(3)) + "\n")
+put("mediapipe", "seed-array", "\n".join(json.dumps({"timestamp_ms": f * 33, "landmarks": [mp_lm(f / 30, k) for k in range(33)]}) for f in range(2)) + "\n")
+
+# TRC: Kinect v2 names (as skelfix writes them) and Pose2Sim keypoints, with a missing marker
+def trc(frames, names, units="m"):
+    s = "PathFileType\t4\t(X/Y/Z)\tseed.trc\n"
+    s += "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n"
+    s += f"30.00\t30.00\t{frames}\t{len(names)}\t{units}\t30.00\t1\t{frames}\n"
+    s += "Frame#\tTime\t" + "\t\t\t".join(names) + "\t\t\n"
+    s += "\t\t" + "\t".join(f"X{k}\tY{k}\tZ{k}" for k in range(1, len(names) + 1)) + "\n\n"
+    for f in range(frames):
+        cells = ["\t\t" if f == 1 and k == 0 else "%.5f\t%.5f\t%.5f" % pose(f / 30, k) for k in range(len(names))]
+        s += f"{f + 1}\t{f / 30:.6f}\t" + "\t".join(cells) + "\n"
+    return s
+put("trc", "seed-k2", trc(3, K2[:10]))
+put("trc", "seed-pose2sim", trc(2, ["Hip", "RHip", "RKnee", "RAnkle", "LHip", "LKnee", "LAnkle", "Neck", "Head",
+                                     "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist"], "mm"))
+
+# C3D in the layout skelfix writes (io/c3d/write.rs): Intel, float, POINT and ANALOG groups;
+# one file with Kinect v2 labels, one with Plug-in Gait markers and a virtual hip centre.
+def c3d(frames, labels, scale=0.001):
+    def rec(name, gid, body):
+        return bytes([len(name), gid & 0xFF]) + name.encode() + struct.pack("<h", 2 + len(body)) + body
+    def par(gid, name, kind, dims, data):
+        return rec(name, gid, bytes([kind & 0xFF, len(dims)] + dims) + data + b"\0")
+    w = max(len(l) for l in labels)
+    recs = [rec("POINT", -1, b"\0"), rec("ANALOG", -2, b"\0"),
+            par(1, "USED", 2, [], struct.pack("<h", len(labels))),
+            par(1, "FRAMES", 2, [], struct.pack("<h", frames)),
+            par(1, "DATA_START", 2, [], struct.pack("<h", 3)),
+            par(1, "SCALE", 4, [], struct.pack("<f", -1.0)),
+            par(1, "RATE", 4, [], struct.pack("<f", 100.0)),
+            par(1, "UNITS", -1, [2], b"mm"),
+            par(1, "LABELS", -1, [w, len(labels)], b"".join(l.ljust(w).encode() for l in labels)),
+            par(2, "USED", 2, [], struct.pack("<h", 0))]
+    last = recs[-1]
+    name_len = last[0]
+    recs[-1] = last[:2 + name_len] + b"\0\0" + last[4 + name_len:]
+    params = bytes([1, 0x50, 1, 0x54]) + b"".join(recs)
+    assert len(params) <= 512
+    params += bytes(512 - len(params))
+    hdr = struct.pack("<BBHHHHHfHHf", 2, 0x50, len(labels), 0, 1, frames, 0, -1.0, 3, 1, 100.0)
+    hdr += bytes(512 - len(hdr))
+    data = b""
+    for f in range(frames):
+        for k in range(len(labels)):
+            x, y, z = pose(f / 100, k)
+            miss = f == 1 and k == 0
+            data += struct.pack("<ffff", *((0, 0, 0, -1) if miss else (x / scale, z / scale, y / scale + 1000, 0)))
+    return hdr + params + data + bytes(-len(data) % 512)
+put("c3d", "seed-k2", c3d(3, K2[:6]))
+put("c3d", "seed-pig", c3d(2, ["LASI", "RASI", "LPSI", "RPSI", "LHJC", "RHJC", "LKNE", "RKNE", "T10", "STRN", "C7", "CLAV"]))
 print("seeds written to", OUT)
