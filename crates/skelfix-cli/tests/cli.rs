@@ -249,6 +249,79 @@ fn refine_runs_on_the_shipped_model_and_changes_the_recording() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--model"));
 }
 
+/// `refine -o` and `convert -o` write TRC, C3D and BVH by the output's extension, and each
+/// reads back with the recording's frames and joints (the BVH within the bone-length fit).
+#[test]
+fn refine_and_convert_write_trc_c3d_and_bvh() {
+    let dir = tmp("mocap-out");
+    let csv = dir.join("in.csv");
+    std::fs::write(&csv, body_fixture(60)).unwrap();
+    let refined = dir.join("refined.csv");
+    let o = bin()
+        .args(["refine", "--method", "kalman-cv"])
+        .arg(&csv)
+        .arg("-o")
+        .arg(&refined)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let want = skelfix::io::csv::read(&refined).unwrap();
+    for ext in ["trc", "c3d", "bvh"] {
+        for cmd in ["refine", "convert"] {
+            let out = dir.join(format!("{cmd}.{ext}"));
+            let mut c = bin();
+            c.arg(cmd);
+            if cmd == "refine" {
+                c.args(["--method", "kalman-cv"]);
+            }
+            let o = c.arg(&csv).arg("-o").arg(&out).output().unwrap();
+            assert!(
+                o.status.success(),
+                "{cmd} {ext}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            let i = bin()
+                .args(["inspect", "--json"])
+                .arg(&out)
+                .output()
+                .unwrap();
+            assert!(
+                i.status.success(),
+                "{ext}: {}",
+                String::from_utf8_lossy(&i.stderr)
+            );
+            let v: serde_json::Value = serde_json::from_slice(&i.stdout).unwrap();
+            assert_eq!(v["format"], ext, "{cmd} {ext}");
+            assert_eq!(v["frames"], 60, "{cmd} {ext}");
+            assert_eq!(
+                v["joints"].as_array().map(|a| a.len()),
+                Some(25),
+                "{cmd} {ext}"
+            );
+            if cmd == "refine" {
+                let got = skelfix::io::read(&out, &Default::default()).unwrap();
+                let mut d: Vec<f64> = want
+                    .frames
+                    .iter()
+                    .zip(&got.frames)
+                    .flat_map(|(a, b)| {
+                        (0..25).map(move |j| (a.positions[j] - b.positions[j]).norm())
+                    })
+                    .collect();
+                let worst = d.iter().copied().fold(0.0, f64::max);
+                let median = skelfix::math::median(&mut d).unwrap();
+                // TRC and C3D carry the positions. BVH fits fixed bones: this fixture's 1 cm
+                // joint noise leaves the refined hand bones varying by a factor two, so only
+                // the median is close (the bound is tested in the library's formats_mocap).
+                match ext {
+                    "bvh" => assert!(median < 0.02, "{ext}: median {median} m"),
+                    _ => assert!(worst < 1e-5, "{ext}: {worst} m"),
+                }
+            }
+        }
+    }
+}
+
 /// A reader that leaves (`skelfix methods | head -1`) ends the program quietly: SIGPIPE or
 /// success, never a panic.
 #[test]
