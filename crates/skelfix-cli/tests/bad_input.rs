@@ -50,7 +50,7 @@ fn every_format_id_is_accepted_and_reads_its_format() {
     let o = run(&[
         "inspect".as_ref(),
         "--format".as_ref(),
-        "c3d".as_ref(),
+        "fbx".as_ref(),
         inputs[0].1.as_os_str(),
     ]);
     assert_eq!(o.status.code(), Some(2), "an unknown id is a usage error");

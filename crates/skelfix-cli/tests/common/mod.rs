@@ -301,5 +301,12 @@ pub fn valid_inputs(dir: &Path) -> Vec<(&'static str, PathBuf)> {
         ("kinect-json", kj),
         ("krajjat-tsv", write(dir, "ok.tsv", tsv_text(4))),
         ("ntu", write(dir, "ok.skeleton", ntu_text("2", 2))),
+        ("c3d", {
+            // Binary: the library's writer makes it from the CSV fixture.
+            let p = dir.join("ok.c3d");
+            let seq = skelfix::io::csv::read(&write(dir, "for-c3d.csv", csv_text(4))).unwrap();
+            skelfix::io::write(&p, &seq).unwrap();
+            p
+        }),
     ]
 }
