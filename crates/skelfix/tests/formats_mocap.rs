@@ -106,6 +106,48 @@ fn c3d_round_trips() {
     assert!(max < 0.05, "resampled across the gap: {max}");
 }
 
+/// Labels are read as TRC's marker names are: Pose2Sim keypoints (as Pose2Sim's C3D export
+/// labels them) come out as their Kinect joints. The fixture is our own file with its labels
+/// renamed in place (same padded width).
+#[test]
+fn c3d_labels_named_as_pose2sim_keypoints() {
+    use JointId::*;
+    let mut s = fixed_bone_motion(4, 30.0, None);
+    let joints = [
+        HipLeft,
+        KneeLeft,
+        HipRight,
+        KneeRight,
+        ShoulderLeft,
+        ShoulderRight,
+    ];
+    s.joints = skelfix::skeleton::JointMask::of(&joints);
+    let p = Path::new("p2s.c3d");
+    let mut b = c3d::to_bytes(p, &s).unwrap();
+    let width = "ShoulderRight".len();
+    for (j, new) in [
+        (HipLeft, "LHip"),
+        (KneeLeft, "LKnee"),
+        (HipRight, "RHip"),
+        (KneeRight, "RKnee"),
+        (ShoulderLeft, "LShoulder"),
+        (ShoulderRight, "RShoulder"),
+    ] {
+        let old = format!("{:<width$}", j.name());
+        let at = b.windows(width).position(|w| w == old.as_bytes()).unwrap();
+        b[at..at + width].copy_from_slice(format!("{new:<width$}").as_bytes());
+    }
+    let r = c3d::parse(p, &b, None).unwrap();
+    assert_eq!(r.source.joint_set, "pose2sim");
+    for j in joints {
+        let d = (r.frames[2].position(j) - s.frames[2].position(j)).norm();
+        assert!(d < 1e-6, "{j:?}: {d}");
+    }
+    // Pose2Sim's rule: SpineBase is the mean of the hips when there is no Hip keypoint.
+    let mid = (s.frames[2].position(HipLeft) + s.frames[2].position(HipRight)) * 0.5;
+    assert!((r.frames[2].position(SpineBase) - mid).norm() < 1e-6);
+}
+
 #[test]
 fn c3d_refuses_bad_headers_with_the_file_named() {
     let s = fixed_bone_motion(5, 30.0, None);

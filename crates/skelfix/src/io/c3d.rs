@@ -12,12 +12,12 @@
 //! "invalid", stored by Vicon as x = y = z = 0, residual -1) is missing in that frame. Times
 //! are `(first frame - 1 + i) / POINT:RATE` seconds, so a trimmed trial keeps its place in the
 //! take. Labels are matched without a `Subject:` prefix, case-insensitively. Which Kinect v2
-//! joints come out:
-//! - with a joint map ([`super::ReadOptions::joint_map`]): each mapped label is its joint;
-//! - labels that are all Kinect v2 joint names (what [`write`] writes): each point is its joint;
-//! - otherwise the Plug-in Gait marker set and Vicon's FULLBODY variants, through the mapping
-//!   every optical reader shares ([`super::plug_in_gait`]: the lab's `HJC`/`KJC`/`AJC` virtual
-//!   points when present, else Harrington hips, condyle and malleolus midpoints, ...).
+//! joints come out: as TRC's labels do (`trc/markers.rs`: a joint map, Kinect v2 names as
+//! [`write`] writes them, Pose2Sim keypoints as Pose2Sim's C3D export writes them, the OpenSim
+//! gait marker set); when none fits, the Plug-in Gait marker set and Vicon's FULLBODY
+//! variants, through the mapping every optical reader shares ([`super::plug_in_gait`]: the
+//! lab's `HJC`/`KJC`/`AJC` virtual points when the file has them, else Harrington hips,
+//! condyle and malleolus midpoints, ...).
 //!
 //! The joints a file yields are those placed in at least one frame; a file that places none is
 //! an error asking for a joint map. Coordinates stay in the lab's frame (Vicon: z up).
@@ -35,7 +35,8 @@
 //! no last-parameter mark, a float residual word that cannot hold -1).
 
 use super::joint_map::JointMap;
-use crate::skeleton::{Frame, JointId, JointMask, Sequence, SourceInfo, TrackingState};
+use super::trc::markers;
+use crate::skeleton::{Frame, JointMask, Sequence, SourceInfo, TrackingState};
 use crate::{Error, Result, Vec3};
 use std::path::Path;
 
@@ -50,8 +51,8 @@ pub fn read(path: &Path, map: Option<&JointMap>) -> Result<Sequence> {
 
 /// How labels become joints.
 enum Naming {
-    /// Point k is joint `slots[k]`.
-    Direct(Vec<Option<JointId>>, String),
+    /// As a TRC file's marker names would.
+    Markers(markers::Naming),
     PlugInGait,
 }
 
@@ -104,9 +105,16 @@ pub fn parse(path: &Path, bytes: &[u8], map: Option<&JointMap>) -> Result<Sequen
             format!("{} point labels for {columns} points", labels.len()),
         ));
     }
-    let naming = naming(path, &labels[..columns], map)?;
+    // Line 4 of a TRC file names its markers; a C3D's labels have no line (0 in messages).
+    let naming = match markers::naming(path, 0, &labels[..columns], map) {
+        Ok(n) => Naming::Markers(n),
+        Err(_) if map.is_none() => Naming::PlugInGait,
+        Err(e) => return Err(e),
+    };
     let joint_set = match &naming {
-        Naming::Direct(_, name) => name.clone(),
+        Naming::Markers(markers::Naming::Direct(_, name)) => name.clone(),
+        Naming::Markers(markers::Naming::Pose2Sim) => "pose2sim".to_string(),
+        Naming::Markers(markers::Naming::OpenSimGait) => "opensim-gait".to_string(),
         Naming::PlugInGait => "plug-in-gait-markers".to_string(),
     };
     let mut seq = Sequence::new(
@@ -117,9 +125,10 @@ pub fn parse(path: &Path, bytes: &[u8], map: Option<&JointMap>) -> Result<Sequen
         },
     );
     let sources = super::plug_in_gait::Sources::of(&labels[..columns]);
-    let mut markers: Vec<Option<Vec3>> = vec![None; columns];
+    let mut points: Vec<Option<Vec3>> = vec![None; columns];
+    let mut states: Vec<super::mediapipe::Point> = vec![None; columns];
     for i in 0..pts.rows() {
-        for (k, m) in markers.iter_mut().enumerate() {
+        for (k, m) in points.iter_mut().enumerate() {
             let p = pts[i][k];
             let v = Vec3::new(
                 f64::from(p.point[0]),
@@ -127,22 +136,17 @@ pub fn parse(path: &Path, bytes: &[u8], map: Option<&JointMap>) -> Result<Sequen
                 f64::from(p.point[2]),
             ) * scale;
             *m = (p.residual >= 0.0 && v.is_finite()).then_some(v);
+            states[k] = m.map(|v| (v, TrackingState::Tracked));
         }
         let mut f = Frame::at((header.first_frame.saturating_sub(1) + i) as f64 / rate);
         match &naming {
-            Naming::Direct(slots, _) => {
-                for (k, j) in slots.iter().enumerate() {
-                    if let (Some(j), Some(p)) = (j, markers[k]) {
-                        f.set(*j, p, TrackingState::Tracked);
-                    }
-                }
-            }
+            Naming::Markers(n) => markers::fill(&mut f, n, &labels[..columns], &states),
             Naming::PlugInGait => {
                 let by_name = |n: &str| {
                     labels[..columns]
                         .iter()
                         .position(|l| l.eq_ignore_ascii_case(n))
-                        .and_then(|k| markers[k])
+                        .and_then(|k| points[k])
                 };
                 super::plug_in_gait::joint_centres(&by_name, sources, &mut f);
             }
@@ -160,32 +164,4 @@ pub fn parse(path: &Path, bytes: &[u8], map: Option<&JointMap>) -> Result<Sequen
         ));
     }
     super::check_read(path, seq)
-}
-
-fn naming(path: &Path, labels: &[&str], map: Option<&JointMap>) -> Result<Naming> {
-    let direct = |m: &JointMap| -> Result<Naming> {
-        let mut slots: Vec<Option<JointId>> = Vec::with_capacity(labels.len());
-        for l in labels {
-            let j = m.lookup(l);
-            if let Some(j) = j {
-                if let Some(prev) = slots.iter().position(|s| *s == Some(j)) {
-                    return Err(Error::format(
-                        path,
-                        format!("points {:?} and {l:?} both give {}", labels[prev], j.name()),
-                    ));
-                }
-            }
-            slots.push(j);
-        }
-        Ok(Naming::Direct(slots, m.name.clone()))
-    };
-    if let Some(m) = map {
-        return direct(m);
-    }
-    if labels.iter().all(|l| JointId::from_name(l).is_some()) {
-        if let Some(m) = JointMap::builtin("kinect-v2") {
-            return direct(&m);
-        }
-    }
-    Ok(Naming::PlugInGait)
 }

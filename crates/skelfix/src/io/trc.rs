@@ -58,7 +58,7 @@ use crate::{Error, Result, Vec3};
 use std::fmt::Write as _;
 use std::path::Path;
 
-mod markers;
+pub(crate) mod markers;
 use markers::{fill, mask_of, naming, Naming};
 
 pub fn read(path: &Path, map: Option<&JointMap>) -> Result<Sequence> {

@@ -1,5 +1,6 @@
-//! How TRC marker names become Kinect v2 joints (see the parent module): a joint map, Kinect
-//! v2 names, Pose2Sim keypoints, or the OpenSim gait marker set.
+//! How marker names become Kinect v2 joints (see the parent module): a joint map, Kinect v2
+//! names, Pose2Sim keypoints, or the OpenSim gait marker set. Shared by the TRC and C3D readers
+//! (C3D adds Plug-in Gait when none of these fits).
 
 use crate::io::joint_map::JointMap;
 use crate::io::mediapipe::{derive_spine_and_neck, mean, put, Point};
@@ -8,7 +9,7 @@ use crate::{Error, Result};
 use std::path::Path;
 
 /// How marker names become joints.
-pub(super) enum Naming {
+pub(crate) enum Naming {
     /// Marker k is joint `slots[k]`.
     Direct(Vec<Option<JointId>>, String),
     Pose2Sim,
@@ -19,7 +20,7 @@ fn has(names: &[&str], n: &str) -> bool {
     names.iter().any(|m| m.eq_ignore_ascii_case(n))
 }
 
-pub(super) fn naming(
+pub(crate) fn naming(
     path: &Path,
     line: usize,
     names: &[&str],
@@ -92,7 +93,7 @@ pub(super) fn naming(
     ))
 }
 
-pub(super) fn mask_of(n: &Naming) -> JointMask {
+pub(crate) fn mask_of(n: &Naming) -> JointMask {
     use JointId::*;
     match n {
         Naming::Direct(slots, _) => {
@@ -171,7 +172,7 @@ fn harrington(rasis: Point, lasis: Point, sacral: Point) -> (Point, Point) {
 }
 
 /// One frame's joints from its markers.
-pub(super) fn fill(f: &mut Frame, naming: &Naming, names: &[&str], markers: &[Point]) {
+pub(crate) fn fill(f: &mut Frame, naming: &Naming, names: &[&str], markers: &[Point]) {
     use JointId::*;
     let at = |n: &str| -> Point {
         names
