@@ -2,22 +2,14 @@
 //! loopback, two interleaved bodies) and through `refine` gives the same lines, byte for byte.
 //! Network use is 127.0.0.1 only; every wait is bounded in count and time.
 
+mod common;
+use common::{bin, tmp, to_jsonl};
+
 use std::io::{BufRead, BufReader, Read};
 use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_skelfix"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skelfix-stream-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 const JOINTS: [&str; 6] = [
     "SpineBase",
@@ -67,16 +59,7 @@ fn fixture(dir: &Path, name: &str, seed: u64, frames: usize) -> PathBuf {
     }
     let csv = dir.join(format!("{name}.csv"));
     std::fs::write(&csv, s).unwrap();
-    let jsonl = dir.join(format!("{name}.jsonl"));
-    let o = bin()
-        .arg("convert")
-        .arg(&csv)
-        .arg("-o")
-        .arg(&jsonl)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    jsonl
+    to_jsonl(&csv)
 }
 
 fn lines(p: &Path) -> Vec<String> {

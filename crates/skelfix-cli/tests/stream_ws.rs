@@ -5,39 +5,22 @@
 
 mod browser;
 
+mod common;
+use common::{bin, tmp, to_jsonl};
+
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::{Child, ChildStdin, Stdio};
 use std::sync::mpsc::{channel, Receiver};
 use std::time::{Duration, Instant};
 use tungstenite::Message;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_skelfix"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skelfix-ws-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// A 30 Hz JSON Lines recording of a whole body, through `convert`.
 fn recording(dir: &Path, frames: usize) -> PathBuf {
     let csv = dir.join("body.csv");
     browser::body_csv(&csv, frames, 0.02);
-    let jsonl = dir.join("body.jsonl");
-    let o = bin()
-        .arg("convert")
-        .arg(&csv)
-        .arg("-o")
-        .arg(&jsonl)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    jsonl
+    to_jsonl(&csv)
 }
 
 /// A running `stream --output ws://127.0.0.1:0 --stats`, its address and its stderr lines.

@@ -4,20 +4,12 @@
 
 mod browser;
 
+mod common;
+use common::{bin, tmp};
+
 use browser::{body_csv, chromium, count, decode_png, hex, screenshot};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_skelfix"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skelfix-view-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn run_ok(cmd: &mut Command) -> String {
     let o = cmd.output().unwrap();

@@ -1,5 +1,5 @@
-//! Helpers shared by the bad-input tests: running the binary, asserting clean errors, and
-//! one generated valid input per format.
+//! Helpers shared by the command-line tests: running the binary, a fresh temporary folder,
+//! converting to JSON Lines, asserting clean errors, and one generated valid input per format.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -10,10 +10,24 @@ pub fn bin() -> Command {
 }
 
 pub fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skelfix-bad-{name}-{}", std::process::id()));
+    let d = std::env::temp_dir().join(format!("skelfix-test-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// `csv` converted by `skelfix convert` to JSON Lines beside it (same stem).
+pub fn to_jsonl(csv: &Path) -> PathBuf {
+    let jsonl = csv.with_extension("jsonl");
+    let o = bin()
+        .arg("convert")
+        .arg(csv)
+        .arg("-o")
+        .arg(&jsonl)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    jsonl
 }
 
 pub fn run(args: &[&std::ffi::OsStr]) -> Output {

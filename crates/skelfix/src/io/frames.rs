@@ -8,8 +8,8 @@
 //! renamed over the output only when complete. Only plain UTF-8 (or ASCII) files stream: a
 //! gzip or UTF-16 file, or any other format, is read whole as before ([`streamable`]).
 
-use super::{csv, jsonl, Format, ReadOptions, MAX_COORD_M, MAX_TIME_S};
-use crate::skeleton::{Frame, JointId, JointMask};
+use super::{csv, jsonl, Format, ReadOptions};
+use crate::skeleton::{Frame, JointMask};
 use crate::{Error, Result};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
@@ -22,12 +22,10 @@ pub fn streamable(path: &Path, opts: &ReadOptions) -> Result<Option<Format>> {
     if path.is_dir() {
         return Ok(None);
     }
-    let mut head = [0u8; 4];
-    let n = {
-        let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        f.read(&mut head).map_err(|e| Error::io(path, e))?
-    };
-    let head = &head[..n];
+    // One handle for both looks: the first bytes (peeked, not consumed), then the first line.
+    let mut r = BufReader::new(std::fs::File::open(path).map_err(|e| Error::io(path, e))?);
+    let head = r.fill_buf().map_err(|e| Error::io(path, e))?;
+    let head = &head[..head.len().min(4)];
     let wrapped = head.starts_with(&[0x1f, 0x8b])
         || head.starts_with(&[0xFF, 0xFE])
         || head.starts_with(&[0xFE, 0xFF])
@@ -51,11 +49,10 @@ pub fn streamable(path: &Path, opts: &ReadOptions) -> Result<Option<Format>> {
         return Ok(None);
     };
     let mut first = String::new();
-    let mut r = BufReader::new(std::fs::File::open(path).map_err(|e| Error::io(path, e))?);
     loop {
         first.clear();
         // A first line too long or not UTF-8 is left to the whole-file reader to report.
-        match (&mut r).take(1 << 20).read_line(&mut first) {
+        match (&mut r).take(MAX_LINE as u64).read_line(&mut first) {
             Ok(0) => return Ok(None),
             Ok(_) if first.trim().is_empty() => continue,
             Ok(_) => break,
@@ -72,55 +69,9 @@ pub fn streamable(path: &Path, opts: &ReadOptions) -> Result<Option<Format>> {
 /// Checks one frame as [`super::check_read`] checks a sequence (`prev`: the previous frame's
 /// time), with the same messages.
 fn check_frame(path: &Path, i: usize, f: &Frame, prev: f64) -> Result<()> {
-    let seq_error = |joint, message| {
-        let e = Error::Sequence {
-            frame: i,
-            joint,
-            message,
-        };
-        Error::format(path, e.to_string())
-    };
-    if !f.time.is_finite() {
-        return Err(seq_error(None, format!("time is {}", f.time)));
-    }
-    if f.time <= prev {
-        return Err(seq_error(
-            None,
-            format!("time {} s does not increase (previous {} s)", f.time, prev),
-        ));
-    }
-    for j in JointId::ALL {
-        if f.states[j.index()].has_position() && !f.positions[j.index()].is_finite() {
-            return Err(seq_error(
-                Some(j.name()),
-                format!("position {:?} is not finite", f.positions[j.index()]),
-            ));
-        }
-    }
-    if f.time.abs() > MAX_TIME_S {
-        return Err(Error::format(
-            path,
-            format!(
-                "frame {i}: time {} s is out of range (|t| <= {MAX_TIME_S:e} s)",
-                f.time
-            ),
-        ));
-    }
-    for j in JointId::ALL {
-        if let Some(p) = f.get(j) {
-            let m = p.x.abs().max(p.y.abs()).max(p.z.abs());
-            if m > MAX_COORD_M {
-                return Err(Error::format(
-                    path,
-                    format!(
-                        "frame {i}, joint {}: coordinate {m:e} m is out of range (|v| <= {MAX_COORD_M:e} m)",
-                        j.name()
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(())
+    f.validate_after(i, prev)
+        .map_err(|e| Error::format(path, e.to_string()))?;
+    super::check_range(path, i, f)
 }
 
 /// The longest line read (a 25-joint frame is about 2 kB as JSON, 0.8 kB as CSV), so one

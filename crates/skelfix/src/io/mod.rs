@@ -72,7 +72,7 @@ pub mod ui_prmd;
 pub use joint_map::JointMap;
 pub use text::read_text;
 
-use crate::skeleton::{JointId, Sequence};
+use crate::skeleton::{Frame, JointId, Sequence};
 use crate::{Error, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -309,31 +309,38 @@ pub fn check_read(path: &Path, seq: Sequence) -> Result<Sequence> {
     seq.validate()
         .map_err(|e| Error::format(path, e.to_string()))?;
     for (i, f) in seq.frames.iter().enumerate() {
-        if f.time.abs() > MAX_TIME_S {
-            return Err(Error::format(
-                path,
-                format!(
-                    "frame {i}: time {} s is out of range (|t| <= {MAX_TIME_S:e} s)",
-                    f.time
-                ),
-            ));
-        }
-        for j in JointId::ALL {
-            if let Some(p) = f.get(j) {
-                let m = p.x.abs().max(p.y.abs()).max(p.z.abs());
-                if m > MAX_COORD_M {
-                    return Err(Error::format(
-                        path,
-                        format!(
-                            "frame {i}, joint {}: coordinate {m:e} m is out of range (|v| <= {MAX_COORD_M:e} m)",
-                            j.name()
-                        ),
-                    ));
-                }
+        check_range(path, i, f)?;
+    }
+    Ok(seq)
+}
+
+/// [`check_read`]'s magnitude check of frame `i`: its time within [`MAX_TIME_S`], its
+/// coordinates within [`MAX_COORD_M`].
+pub(crate) fn check_range(path: &Path, i: usize, f: &Frame) -> Result<()> {
+    if f.time.abs() > MAX_TIME_S {
+        return Err(Error::format(
+            path,
+            format!(
+                "frame {i}: time {} s is out of range (|t| <= {MAX_TIME_S:e} s)",
+                f.time
+            ),
+        ));
+    }
+    for j in JointId::ALL {
+        if let Some(p) = f.get(j) {
+            let m = p.x.abs().max(p.y.abs()).max(p.z.abs());
+            if m > MAX_COORD_M {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "frame {i}, joint {}: coordinate {m:e} m is out of range (|v| <= {MAX_COORD_M:e} m)",
+                        j.name()
+                    ),
+                ));
             }
         }
     }
-    Ok(seq)
+    Ok(())
 }
 
 /// Refuses to write a non-finite time or coordinate (a refiner gone wrong): the file would be

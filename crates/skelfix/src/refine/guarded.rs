@@ -120,6 +120,17 @@ impl Default for JointGate {
     }
 }
 
+impl JointGate {
+    /// Takes the safe output `s` of this step (`dt` s after the last, `gain` the averages'
+    /// step): updates the averaged speed and returns this step's speed (m/s; 0 on the first).
+    fn track_speed(&mut self, s: Vec3, dt: f64, gain: f64) -> f64 {
+        let speed = self.prev_safe.map_or(0.0, |p| (s - p).norm() / dt);
+        self.prev_safe = Some(s);
+        self.speed += gain * (speed - self.speed);
+        speed
+    }
+}
+
 /// The learned tracker behind the guard.
 pub struct Guarded {
     id: String,
@@ -276,13 +287,7 @@ impl Refiner for Guarded {
             // w (L - S) only follows slowly (time constant `still_time_s`) while the joint's
             // filtered speed is below `still_speed_m_per_s`, so neither the network's jitter
             // nor a changing confidence moves a still joint.
-            let speed = match g.prev_safe {
-                Some(p) => (s - p).norm() / dt,
-                None => 0.0,
-            };
-            g.prev_safe = Some(s);
-
-            g.speed += gain * (speed - g.speed);
+            let speed = g.track_speed(s, dt, gain);
             let target = (l - s) * w;
             // The time constant falls continuously from `still_time_s` at rest to 0 at
             // `still_speed_m_per_s`, so a joint that starts moving takes up its correction
@@ -327,11 +332,7 @@ impl Refiner for Guarded {
                 continue;
             }
             let s = safe.positions[i];
-            let g = &mut self.gates[i];
-            if let Some(p) = g.prev_safe {
-                g.speed += gain * ((s - p).norm() / dt - g.speed);
-            }
-            g.prev_safe = Some(s);
+            self.gates[i].track_speed(s, dt, gain);
             out.positions[i] = match j.parent() {
                 Some(p) if out.state(p).has_position() => {
                     out.positions[p.index()] + (s - safe.positions[p.index()])

@@ -95,6 +95,38 @@ impl Frame {
             .has_position()
             .then(|| self.positions[j.index()])
     }
+    /// [`Sequence::validate`]'s check of one frame, frame number `i`, after a frame at time
+    /// `prev` (`f64::NEG_INFINITY` for the first): a finite time after `prev` and finite
+    /// positions for every joint that has one.
+    pub fn validate_after(&self, i: usize, prev: f64) -> crate::Result<()> {
+        if !self.time.is_finite() {
+            return Err(crate::Error::Sequence {
+                frame: i,
+                joint: None,
+                message: format!("time is {}", self.time),
+            });
+        }
+        if self.time <= prev {
+            return Err(crate::Error::Sequence {
+                frame: i,
+                joint: None,
+                message: format!(
+                    "time {} s does not increase (previous {} s)",
+                    self.time, prev
+                ),
+            });
+        }
+        for j in JointId::ALL {
+            if self.states[j.index()].has_position() && !self.positions[j.index()].is_finite() {
+                return Err(crate::Error::Sequence {
+                    frame: i,
+                    joint: Some(j.name()),
+                    message: format!("position {:?} is not finite", self.positions[j.index()]),
+                });
+            }
+        }
+        Ok(())
+    }
     pub fn set(&mut self, j: JointId, p: Vec3, s: TrackingState) {
         self.positions[j.index()] = p;
         self.states[j.index()] = s;
@@ -175,30 +207,8 @@ impl Sequence {
     pub fn validate(&self) -> crate::Result<()> {
         let mut prev = f64::NEG_INFINITY;
         for (i, f) in self.frames.iter().enumerate() {
-            if !f.time.is_finite() {
-                return Err(crate::Error::Sequence {
-                    frame: i,
-                    joint: None,
-                    message: format!("time is {}", f.time),
-                });
-            }
-            if f.time <= prev {
-                return Err(crate::Error::Sequence {
-                    frame: i,
-                    joint: None,
-                    message: format!("time {} s does not increase (previous {} s)", f.time, prev),
-                });
-            }
+            f.validate_after(i, prev)?;
             prev = f.time;
-            for j in JointId::ALL {
-                if f.states[j.index()].has_position() && !f.positions[j.index()].is_finite() {
-                    return Err(crate::Error::Sequence {
-                        frame: i,
-                        joint: Some(j.name()),
-                        message: format!("position {:?} is not finite", f.positions[j.index()]),
-                    });
-                }
-            }
         }
         Ok(())
     }
