@@ -19,6 +19,35 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
     vec![
         ("default", d()),
         (
+            "mean vel",
+            GuardConfig {
+                still_from_mean_velocity: true,
+                ..d()
+            },
+        ),
+        (
+            "mean vel+.2",
+            GuardConfig {
+                still_from_mean_velocity: true,
+                follow_velocity_time_s: 0.2,
+                ..d()
+            },
+        ),
+        (
+            "rigid ends",
+            GuardConfig {
+                bound_extremities: false,
+                ..d()
+            },
+        ),
+        (
+            "safe only",
+            GuardConfig {
+                max_correction_m: 1e-9,
+                ..d()
+            },
+        ),
+        (
             "no follow",
             GuardConfig {
                 correction_follow: f64::INFINITY,
@@ -131,7 +160,12 @@ fn main() -> skelfix::Result<()> {
         seed: 7,
         max_sweep_reps: 20,
     };
-    let variants = variants();
+    // PROBE_ONLY=a,b runs only those variants.
+    let only = std::env::var("PROBE_ONLY").ok();
+    let variants: Vec<_> = variants()
+        .into_iter()
+        .filter(|v| only.as_ref().is_none_or(|o| o.split(',').any(|x| x == v.0)))
+        .collect();
     let names: Vec<&str> = variants.iter().map(|v| v.0).collect();
     let safe =
         || BaselineConfig::new(&kalman::CV_FAMILY, &KalmanCvParams::default()).build("kalman-cv");
@@ -176,6 +210,12 @@ fn main() -> skelfix::Result<()> {
             count("still-joint"),
             still.iter().sum::<f64>() / still.len().max(1) as f64
         );
+        // PROBE_LIST=1 also prints every check worse than raw.
+        if std::env::var_os("PROBE_LIST").is_some() {
+            for w in &m.worse_than_raw {
+                println!("    {w}");
+            }
+        }
     }
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! documented defaults, checked once by [`GuardConfig::check`].
 
 pub use super::guard_bones::BonePass;
-use crate::{Error, Result};
+use crate::{Error, Result, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The trajectory whose jerk the learned output's is measured against.
@@ -44,6 +44,19 @@ pub struct GuardConfig {
     /// The change a correction may make per second whatever the joint does (m/s), so a
     /// still joint's correction still converges, slowly, on the network's.
     pub correction_drift_m_per_s: f64,
+    /// Time constant (s) of the averaged velocity vector whose norm is `|ΔS|/dt` in the
+    /// follow bound (0: this step's displacement). Jitter's displacements point every way and
+    /// cancel in the average, a real motion's do not: a noisy still joint's path length would
+    /// otherwise let its correction wander by the jitter's amplitude.
+    pub follow_velocity_time_s: f64,
+    /// Whether a joint outside the refined 16 (head, hands, feet, tips, thumbs) takes up its
+    /// parent's correction under the same bound (on: a still foot stays still while the
+    /// ankle's correction changes; off: it hangs rigidly from its parent).
+    pub bound_extremities: bool,
+    /// Whether a joint's speed for the stillness test is the norm of its averaged velocity
+    /// (on: jitter, pointing every way, cancels, so a noisy still joint reads as still) or the
+    /// average of its speeds (off).
+    pub still_from_mean_velocity: bool,
     /// Seconds after a reset during which the learned output is trusted while the averages
     /// fill (the networks' start is not their steady state).
     pub warmup_s: f64,
@@ -74,6 +87,9 @@ impl Default for GuardConfig {
             still_time_s: 1.0,
             correction_follow: 1.0,
             correction_drift_m_per_s: 0.002,
+            follow_velocity_time_s: 0.0,
+            bound_extremities: true,
+            still_from_mean_velocity: false,
             bone_window_frames: 300,
             bone_tolerance: 0.05,
             gate: true,
@@ -84,6 +100,21 @@ impl Default for GuardConfig {
 }
 
 impl GuardConfig {
+    /// A correction's wanted change `step`, shortened to what a joint moving at `speed` (m/s)
+    /// for `dt` seconds allows: `correction_follow speed dt + correction_drift dt`.
+    pub(crate) fn bounded_change(&self, step: Vec3, speed: f64, dt: f64) -> Vec3 {
+        if !self.correction_follow.is_finite() {
+            return step;
+        }
+        let limit = self.correction_follow * speed * dt + self.correction_drift_m_per_s * dt;
+        let n = step.norm();
+        if n > limit {
+            step * (limit / n)
+        } else {
+            step
+        }
+    }
+
     pub fn check(&self) -> Result<()> {
         let bad = |field, v: f64, why: &str| Err(Error::config(field, v, why));
         if !(self.jerk_ratio_max.is_finite() && self.jerk_ratio_max > 1.0) {
@@ -124,6 +155,13 @@ impl GuardConfig {
                 "correction_follow",
                 self.correction_follow,
                 "must be >= 0 (infinite: no limit)",
+            );
+        }
+        if !(self.follow_velocity_time_s.is_finite() && self.follow_velocity_time_s >= 0.0) {
+            return bad(
+                "follow_velocity_time_s",
+                self.follow_velocity_time_s,
+                "must be finite and >= 0",
             );
         }
         if !(self.correction_drift_m_per_s.is_finite() && self.correction_drift_m_per_s >= 0.0) {

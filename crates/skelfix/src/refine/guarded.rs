@@ -28,8 +28,13 @@
 //!    moved 5.9 mm more than raw on the Kinect v1 recordings without this bound, 1.1 mm with
 //!    it and the relaxed bone pass).
 //! 4. **All 25 joints consistent**: a joint outside the 16 (head, hands, feet, tips, thumbs)
-//!    hangs from its blended parent by its safe-filtered bone vector, `p_c = p_parent + (S_c -
-//!    S_parent)`, so it follows its refined parent rigidly instead of stretching the bone.
+//!    takes its blended parent's correction, `p_c = S_c + c_c` with `c_c` following `p_parent -
+//!    S_parent` under the same `correction_follow` bound as a refined joint, so it moves with
+//!    its parent instead of stretching the bone, yet a still foot is not moved by a changing
+//!    ankle correction (the bone pass then settles the length with the foot as the anchor). On
+//!    the raw recordings this took the checks with still-joint motion above 2 mm from 14 to 6,
+//!    at no cost on UI-PRMD (`bound_extremities`; off, the child hangs rigidly from its
+//!    parent).
 //! 5. **Bone lengths from the recording itself** ([`super::guard_bones`]): each bone's running
 //!    mean length over the frames so far where both ends were tracked (cumulative for
 //!    `bone_window_frames`, then a moving average over as many); a bone further than
@@ -97,6 +102,10 @@ struct JointGate {
     correction: Option<Vec3>,
     prev_safe: Option<Vec3>,
     speed: f64,
+    /// The safe output's velocity averaged over `follow_velocity_time_s` (m/s).
+    velocity: Vec3,
+    /// The safe output's velocity averaged over `gate_time_s` (m/s).
+    mean_velocity: Vec3,
     mobility: f64,
     /// Whether the energies and the confidence have their first value yet.
     started: bool,
@@ -114,6 +123,8 @@ impl Default for JointGate {
             correction: None,
             prev_safe: None,
             speed: 0.0,
+            velocity: Vec3::ZERO,
+            mean_velocity: Vec3::ZERO,
             mobility: 0.0,
             started: false,
         }
@@ -123,11 +134,28 @@ impl Default for JointGate {
 impl JointGate {
     /// Takes the safe output `s` of this step (`dt` s after the last, `gain` the averages'
     /// step): updates the averaged speed and returns this step's speed (m/s; 0 on the first).
-    fn track_speed(&mut self, s: Vec3, dt: f64, gain: f64) -> f64 {
-        let speed = self.prev_safe.map_or(0.0, |p| (s - p).norm() / dt);
+    /// `velocity_gain` is the step of the averaged velocity vector the follow bound reads (1:
+    /// none); the speed returned is that average's norm. `mean_velocity` chooses the averaged
+    /// speed the stillness test reads: the norm of the averaged velocity (jitter cancels) or
+    /// the average of the speeds (a noisy still joint looks like a moving one).
+    fn track_speed(
+        &mut self,
+        s: Vec3,
+        dt: f64,
+        gain: f64,
+        velocity_gain: f64,
+        mean_velocity: bool,
+    ) -> f64 {
+        let v = self.prev_safe.map_or(Vec3::ZERO, |p| (s - p) * (1.0 / dt));
         self.prev_safe = Some(s);
-        self.speed += gain * (speed - self.speed);
-        speed
+        self.mean_velocity = self.mean_velocity + (v - self.mean_velocity) * gain;
+        self.speed = if mean_velocity {
+            self.mean_velocity.norm()
+        } else {
+            self.speed + gain * (v.norm() - self.speed)
+        };
+        self.velocity = self.velocity + (v - self.velocity) * velocity_gain;
+        self.velocity.norm()
     }
 }
 
@@ -209,6 +237,10 @@ impl Refiner for Guarded {
         self.last_time = Some(frame.time);
         // Exponential-average gain for one step of dt against the time constant.
         let gain = 1.0 - (-dt / self.cfg.gate_time_s).exp();
+        let velocity_gain = match self.cfg.follow_velocity_time_s {
+            t if t > 0.0 => 1.0 - (-dt / t).exp(),
+            _ => 1.0,
+        };
         let floor = self.cfg.jerk_floor_m_per_frame3;
         let mut out = *frame;
         let (mut body_learned, mut body_reference, mut body_joints) = (0.0, 0.0, 0usize);
@@ -287,7 +319,13 @@ impl Refiner for Guarded {
             // w (L - S) only follows slowly (time constant `still_time_s`) while the joint's
             // filtered speed is below `still_speed_m_per_s`, so neither the network's jitter
             // nor a changing confidence moves a still joint.
-            let speed = g.track_speed(s, dt, gain);
+            let speed = g.track_speed(
+                s,
+                dt,
+                gain,
+                velocity_gain,
+                self.cfg.still_from_mean_velocity,
+            );
             let target = (l - s) * w;
             // The time constant falls continuously from `still_time_s` at rest to 0 at
             // `still_speed_m_per_s`, so a joint that starts moving takes up its correction
@@ -303,23 +341,7 @@ impl Refiner for Guarded {
                 _ => 1.0,
             };
             let c = match g.correction {
-                Some(c) => {
-                    let step = (target - c) * k;
-                    // The change is bounded by how far the joint itself moved (see
-                    // `correction_follow`): no motion in, no motion added.
-                    let limit = if self.cfg.correction_follow.is_finite() {
-                        self.cfg.correction_follow * speed * dt
-                            + self.cfg.correction_drift_m_per_s * dt
-                    } else {
-                        f64::INFINITY
-                    };
-                    let n = step.norm();
-                    if !limit.is_finite() {
-                        c + step
-                    } else {
-                        c + if n > limit { step * (limit / n) } else { step }
-                    }
-                }
+                Some(c) => c + self.cfg.bounded_change((target - c) * k, speed, dt),
                 None => target,
             };
             g.correction = Some(c);
@@ -332,12 +354,34 @@ impl Refiner for Guarded {
                 continue;
             }
             let s = safe.positions[i];
-            self.gates[i].track_speed(s, dt, gain);
+            let g = &mut self.gates[i];
+            let speed = g.track_speed(
+                s,
+                dt,
+                gain,
+                velocity_gain,
+                self.cfg.still_from_mean_velocity,
+            );
             out.positions[i] = match j.parent() {
                 Some(p) if out.state(p).has_position() => {
-                    out.positions[p.index()] + (s - safe.positions[p.index()])
+                    // The parent's correction, taken up as fast as this joint itself moves
+                    // (the same bound as a refined joint's): a still foot stays still while
+                    // the ankle's correction changes, and the bone pass below settles the
+                    // length between them with the still end as the anchor.
+                    let target = out.positions[p.index()] - safe.positions[p.index()];
+                    let c = match g.correction {
+                        Some(c) if self.cfg.bound_extremities => {
+                            c + self.cfg.bounded_change(target - c, speed, dt)
+                        }
+                        _ => target,
+                    };
+                    g.correction = Some(c);
+                    s + c
                 }
-                _ => s,
+                _ => {
+                    g.correction = None;
+                    s
+                }
             };
         }
         if !self.cfg.fix_bone_lengths {
@@ -545,6 +589,42 @@ mod tests {
             hi = hi.max(x);
         }
         assert!(hi - lo > 0.01, "{}", hi - lo);
+    }
+
+    /// A still foot under a moving ankle whose correction sways: with `bound_extremities` the
+    /// foot takes up the ankle's correction only as fast as it moves itself (not at all),
+    /// hanging rigidly from the ankle it would sway by the ankle's motion and correction.
+    #[test]
+    fn a_still_foot_is_not_moved_by_its_ankles_correction() {
+        let foot_range = |bound_extremities: bool| {
+            let cfg = GuardConfig {
+                bound_extremities,
+                // The bone pass would move the ankle to the anchored foot: off, so only the
+                // extremity rule is measured.
+                fix_bone_lengths: false,
+                ..Default::default()
+            };
+            let mut g = Guarded::new("g", Box::new(Swaying), kalman(), cfg).unwrap();
+            let base = noisy_sequence(1, 0)[0];
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for t in 0..150 {
+                let mut f = base;
+                f.time = t as f64 / 30.0;
+                // The ankle circles 3 cm about its place at 1 Hz; the foot stands still.
+                let a = std::f64::consts::TAU * f.time;
+                f.positions[JointId::AnkleLeft.index()] +=
+                    Vec3::new(0.03 * a.cos(), 0.03 * a.sin(), 0.0);
+                let x = g.step(&f).unwrap().position(JointId::FootLeft).x;
+                if t >= 30 {
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+            }
+            hi - lo
+        };
+        let (bounded, rigid) = (foot_range(true), foot_range(false));
+        assert!(bounded < 0.003, "bounded foot moved {bounded} m");
+        assert!(rigid > 0.03, "rigid foot moved only {rigid} m");
     }
 
     #[test]
