@@ -36,6 +36,10 @@ pub struct MixArgs {
     pub clip_copies: usize,
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
+    /// Simulator parameters (JSON from `simulate calibrate` or `simulate calibrate-raw`;
+    /// default: the built-in calibration).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
     /// Output directory for pairs.skp and mix.json.
     #[arg(short, long)]
     pub out: PathBuf,
@@ -138,7 +142,7 @@ fn mix(a: MixArgs) -> Result<()> {
         &base,
         &clips,
         &cfg,
-        &Default::default(),
+        &crate::simulate::load_params(a.params.as_deref())?,
         &a.out,
         &mut |d, t| bar.update(d, t, ""),
     )?;

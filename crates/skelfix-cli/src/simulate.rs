@@ -30,6 +30,9 @@ pub enum SimulateCommand {
     Calibrate(CalibrateArgs),
     /// Compare simulated and real Kinect on the test subjects, statistic by statistic.
     Check(CheckArgs),
+    /// Fit the simulator's white jitter per joint on raw recordings without ground truth,
+    /// from their still joints.
+    CalibrateRaw(CalibrateRawArgs),
     /// Train on simulated pairs only, evaluate on the real test subjects' Kinect.
     Transfer(TransferArgs),
     /// Joint speed and jerk of the built-in motion against real mocap clips.
@@ -142,6 +145,27 @@ pub struct CalibrateArgs {
 }
 
 #[derive(Args)]
+pub struct CalibrateRawArgs {
+    /// A raw recording (any readable format); repeat for several.
+    #[arg(long = "recording", required = true)]
+    pub recordings: Vec<PathBuf>,
+    /// The parameters to start from (default: the built-in calibration); all but the jitter
+    /// are kept.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// A paired dataset: its test subjects' mocap is also simulated with the base and the
+    /// fitted parameters, to compare bone-length variation and jerk with the recordings'.
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    #[arg(short, long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub input: InputArgs,
+}
+
+#[derive(Args)]
 pub struct CheckArgs {
     #[arg(long)]
     pub dataset: PathBuf,
@@ -165,6 +189,94 @@ pub fn load_params(path: Option<&Path>) -> Result<SimConfig> {
     };
     cfg.validate()?;
     Ok(cfg)
+}
+
+/// Mean bone-length CV and median jerk (m/frame^3, 30 Hz) over the paper's joints.
+fn cv_and_jerk(seqs: &[&Sequence]) -> (f64, f64) {
+    use skelfix::skeleton::{JointMask, PAPER_JOINTS};
+    let (mut cvs, mut jerks) = (Vec::new(), Vec::new());
+    for s in seqs {
+        let mut paper = (*s).clone();
+        paper.joints = JointMask::of(&PAPER_JOINTS).intersect(s.joints);
+        cvs.extend(
+            skelfix::metrics::bone_stats(&paper)
+                .iter()
+                .map(|b| b.cv)
+                .filter(|v| v.is_finite()),
+        );
+        jerks.extend(skelfix::metrics::jerk_norms_per_frame3(&paper));
+    }
+    let cv = cvs.iter().sum::<f64>() / cvs.len().max(1) as f64;
+    (cv, skelfix::math::median(&mut jerks).unwrap_or(f64::NAN))
+}
+
+fn calibrate_raw(c: CalibrateRawArgs) -> Result<()> {
+    use skelfix::simulator::raw_noise::fit_raw_jitter;
+    let base = load_params(c.params.as_deref())?;
+    let opts = c.input.options()?;
+    let mut recordings = Vec::new();
+    for p in &c.recordings {
+        // On its own clock (the fit simulates on it too): resampling would interpolate the
+        // frame-to-frame noise away.
+        recordings
+            .push(skelfix::io::read(p, &opts).with_context(|| format!("reading {}", p.display()))?);
+    }
+    let refs: Vec<&Sequence> = recordings.iter().collect();
+    let fit = fit_raw_jitter(&refs, &base, c.seed)?;
+    skelfix::io::write_atomic(
+        &c.out,
+        serde_json::to_string_pretty(&fit.config)?.as_bytes(),
+    )?;
+    println!(
+        "white jitter and rest drift fitted on the still joints of {} recording(s); wrote {}",
+        refs.len(),
+        c.out.display()
+    );
+    println!(
+        "| joint | still windows | raw RMS mm | raw white mm | fitted jitter mm (2.5 m) | rest drift rate | simulated RMS mm | simulated white mm |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let f = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.2}"));
+    for j in &fit.joints {
+        println!(
+            "| {} | {} | {} | {:.2} | {:.2} | {:.3}{} | {} | {:.2} |",
+            j.joint,
+            j.windows,
+            f(j.raw_rms_mm),
+            j.raw_white_mm,
+            j.jitter_mm,
+            j.rest_drift_rate,
+            if j.fitted { "" } else { " (median)" },
+            f(j.check_rms_mm),
+            j.check_white_mm
+        );
+    }
+    let (raw_cv, _) = cv_and_jerk(&refs);
+    println!("recordings: bone-length CV {raw_cv:.4} (paper joints)");
+    if let Some(d) = &c.dataset {
+        let ds = dataset::load(d).with_context(|| format!("loading {}", d.display()))?;
+        let test: Vec<_> = ds.split(Split::Test).collect();
+        for (name, cfg) in [("base", &base), ("fitted", &fit.config)] {
+            let mut sims = Vec::new();
+            for (i, r) in test.iter().enumerate() {
+                sims.push(skelfix::simulator::kinect::simulate_on_clock(
+                    &r.mocap,
+                    cfg,
+                    c.seed.wrapping_add(i as u64),
+                )?);
+            }
+            let sim_refs: Vec<&Sequence> = sims.iter().collect();
+            let (cv, jerk) = cv_and_jerk(&sim_refs);
+            println!(
+                "{name} parameters on {} test repetitions' mocap: bone-length CV {cv:.4}, median jerk {jerk:.5} m/frame^3",
+                test.len()
+            );
+        }
+        let real: Vec<&Sequence> = test.iter().map(|r| &r.kinect).collect();
+        let (cv, jerk) = cv_and_jerk(&real);
+        println!("their real Kinect: bone-length CV {cv:.4}, median jerk {jerk:.5} m/frame^3");
+    }
+    Ok(())
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {
@@ -224,6 +336,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             );
             Ok(())
         }
+        Some(SimulateCommand::CalibrateRaw(c)) => calibrate_raw(c),
         Some(SimulateCommand::Transfer(t)) => transfer(t),
         Some(SimulateCommand::MotionCheck(m)) => {
             let mut clips = Vec::new();

@@ -401,3 +401,81 @@ fn quick_demo_writes_the_report() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `simulate calibrate-raw` on a still recording with a known frame-to-frame jitter: the
+/// parameters it writes load back and drive `simulate`, and the fitted white jitter of the
+/// joints it saw is near the jitter put in (1.5 mm per axis at 2.2 m; the fit reports it at
+/// 2.5 m, the depth scale (2.2/2.5)^2 apart).
+#[test]
+fn calibrate_raw_fits_a_still_recordings_jitter() {
+    use std::fmt::Write;
+    let dir = tmp("calibrate-raw");
+    let mut rng = skelfix::rng::Rng::new(4);
+    const JOINTS: [&str; 6] = [
+        "SpineBase",
+        "SpineMid",
+        "Neck",
+        "Head",
+        "ShoulderLeft",
+        "ElbowLeft",
+    ];
+    let mut s = String::from("time");
+    for n in JOINTS {
+        write!(s, ",{n}_x,{n}_y,{n}_z,{n}_state").unwrap();
+    }
+    s.push('\n');
+    for i in 0..1800 {
+        write!(s, "{:.6}", i as f64 / 30.0).unwrap();
+        for j in 0..JOINTS.len() {
+            let p = [0.05 * j as f64, 0.1 * j as f64 - 0.4, 2.2];
+            let n = [rng.normal(), rng.normal(), rng.normal()];
+            for a in 0..3 {
+                write!(s, ",{:.6}", p[a] + 0.0015 * n[a]).unwrap();
+            }
+            s.push_str(",2");
+        }
+        s.push('\n');
+    }
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("still.csv");
+    std::fs::write(&rec, s).unwrap();
+    let params = dir.join("sim-raw.json");
+    let o = bin()
+        .args(["simulate", "calibrate-raw", "--recording"])
+        .arg(&rec)
+        .arg("-o")
+        .arg(&params)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let cfg: skelfix::simulator::kinect::SimConfig =
+        serde_json::from_str(&std::fs::read_to_string(&params).unwrap()).unwrap();
+    let expected = 1.5 / (2.2f64 / 2.5).powi(2);
+    for (j, name) in JOINTS.iter().enumerate() {
+        assert!(
+            out.contains(&format!("| {name} |")),
+            "{name} missing:\n{out}"
+        );
+        let fitted = cfg.jitter_m[j] * 1000.0;
+        assert!(
+            (fitted / expected - 1.0).abs() < 0.25,
+            "{name}: fitted {fitted} mm, expected about {expected} mm"
+        );
+    }
+    let o = bin()
+        .args(["simulate", "--camera", "as-is", "--mocap"])
+        .arg(&rec)
+        .arg("--params")
+        .arg(&params)
+        .arg("-o")
+        .arg(dir.join("sim.csv"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_dir_all(&dir).ok();
+}

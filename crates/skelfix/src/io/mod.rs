@@ -422,7 +422,7 @@ fn same_file(_: &std::fs::Metadata, _: &std::fs::Metadata) -> bool {
 /// one: a temporary file in the same folder (same file system, so the rename is atomic), flushed
 /// to disk, then renamed over `path`. A symbolic link at `path` is followed, so the link stays
 /// and its target is replaced. On any error the temporary file is removed.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let (target, tmp) = temp_path_for(path)?;
     let result = (|| {
         let mut f = std::fs::OpenOptions::new()

@@ -64,6 +64,16 @@ pub struct SimConfig {
     /// noise of the measured error size would give ten times that), so a plain AR(1), whose
     /// increments are white, is too rough.
     pub drift_smoothing: f64,
+    /// The rate the drift evolves at on a joint at rest, as a share of its rate in motion, per
+    /// joint (1 = as fast at rest as in motion, the UI-PRMD calibration, which sees moving
+    /// subjects). The drift is an error of the pose: a pose that does not change keeps it, so
+    /// the AR steps are taken in "pose time" `m = r + (1 - r) min(1, speed / rest_speed)` (an
+    /// AR(1) step of `m` frames: `a += m (ρ - 1) a + sqrt(m) sqrt(1 - ρ²) g`, which keeps the
+    /// stationary variance within 5% for any `m`). Fitted on raw recordings' still joints by
+    /// `skelfix simulate calibrate-raw`.
+    pub rest_drift_rate: Vec<f64>,
+    /// The joint speed (m/s, of the truth) from which the drift runs at its full rate.
+    pub rest_speed_m_per_s: f64,
     /// Noise grows as `(depth / 2.5 m)^depth_exponent`.
     pub depth_exponent: f64,
     /// Radii of the occluding volumes (m).
@@ -151,6 +161,8 @@ impl Default for SimConfig {
             jump_probability: 0.0241,
             jump_m: 0.023,
             drop_probability: 0.005,
+            rest_drift_rate: vec![1.0; N_JOINTS],
+            rest_speed_m_per_s: 0.1,
         }
     }
 }
@@ -171,6 +183,23 @@ impl SimConfig {
         n("joint_offsets_m", self.joint_offsets_m.len())?;
         n("jitter_m", self.jitter_m.len())?;
         n("drift_m", self.drift_m.len())?;
+        n("rest_drift_rate", self.rest_drift_rate.len())?;
+        for (j, r) in self.rest_drift_rate.iter().enumerate() {
+            if !(0.0..=1.0).contains(r) {
+                return Err(Error::config(
+                    "rest_drift_rate",
+                    format!("{r} (joint {j})"),
+                    "a share in [0, 1]",
+                ));
+            }
+        }
+        if !(self.rest_speed_m_per_s.is_finite() && self.rest_speed_m_per_s > 0.0) {
+            return Err(Error::config(
+                "rest_speed_m_per_s",
+                self.rest_speed_m_per_s,
+                "must be > 0",
+            ));
+        }
         let p = |name: &'static str, v: f64| {
             if (0.0..=1.0).contains(&v) {
                 Ok(())
@@ -241,17 +270,38 @@ pub fn simulate(truth: &Sequence, cfg: &SimConfig, seed: u64) -> Result<Vec<Opti
         Vec3::new(0.0, 1.0, 0.0),
         Vec3::new(0.0, 0.0, -1.0),
     ];
+    let mut prev: Option<&Frame> = None;
     for f in &truth.frames {
         if let Some(ax) = body_frame(f) {
             frame_axes = ax;
         }
+        // Each joint's pose-time step (see `rest_drift_rate`): 1 in motion, r at rest.
+        let mut pose_step = [1.0; N_JOINTS];
+        for j in JointId::ALL {
+            let i = j.index();
+            let r = cfg.rest_drift_rate[i];
+            if r >= 1.0 {
+                continue;
+            }
+            let speed = match (prev.and_then(|p| Some((p.get(j)?, p.time))), f.get(j)) {
+                (Some((a, t0)), Some(b)) if f.time > t0 => (b - a).norm() / (f.time - t0),
+                _ => 0.0,
+            };
+            pose_step[i] = r + (1.0 - r) * (speed / cfg.rest_speed_m_per_s).min(1.0);
+        }
+        prev = Some(f);
         let [right, up, fwd] = frame_axes;
         let mut k = Frame::at(f.time);
         // Mechanism 2: each joint's own smooth drift, summed down the tree (parents first).
         for j in order {
             let i = j.index();
             let g = Vec3::new(rng.normal(), rng.normal(), rng.normal());
-            ar[i] = ar[i] * rho + g * innov;
+            let m = pose_step[i];
+            ar[i] = if m >= 1.0 {
+                ar[i] * rho + g * innov
+            } else {
+                ar[i] + ar[i] * (m * (rho - 1.0)) + g * (m.sqrt() * innov)
+            };
             drift[i] = drift[i] * beta + ar[i] * (1.0 - beta);
             let mut own = drift[i] * (cfg.drift_m[i] / drift_unit_sd);
             if let (Some(p), Some(pos)) = (j.parent(), f.get(j)) {

@@ -10,4 +10,5 @@ pub mod kinect;
 pub mod motion;
 pub mod occlusion;
 pub mod placement;
+pub mod raw_noise;
 mod swaps;
