@@ -6,7 +6,7 @@ use crate::progress::Progress;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split};
-use skelfix::experiment::evaluate;
+use skelfix::experiment::evaluate_at_lag;
 use skelfix::experiment::suite::{run_suite, SuiteInputs};
 use skelfix::refine::drnn::Model;
 use skelfix::refine::fusion::{FusionData, KnnFrame, KnnTarget, KnnWeighting, SoftKnnConfig};
@@ -107,6 +107,9 @@ pub struct EvalArgs {
     /// Seed of the simulated sweeps.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The look-ahead of the fixed-lag methods (kf-lag, rts-lag), frames (default: 10).
+    #[arg(long)]
+    pub lag: Option<usize>,
     #[command(flatten)]
     pub knn: KnnArgs,
 }
@@ -155,13 +158,14 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         bail!("give --dataset DIR (a paired dataset), or --recording FILE / --suite");
     };
     let bar = Progress::new("evaluating");
-    let report = evaluate(
+    let report = evaluate_at_lag(
         &ds,
         &model,
         fd.as_ref(),
         &ids,
         a.split,
         &knn,
+        a.lag,
         &mut |m, d, t| bar.update(d, t, m),
     )?;
     if a.json {
@@ -222,6 +226,9 @@ pub struct RefineArgs {
     /// `-tuned` baseline on its validation split.
     #[arg(long)]
     pub dataset: Option<PathBuf>,
+    /// The look-ahead of a fixed-lag method (kf-lag, rts-lag), frames (default: 10).
+    #[arg(long)]
+    pub lag: Option<usize>,
     #[command(flatten)]
     pub opts: InputArgs,
 }
@@ -263,16 +270,15 @@ fn suite(
         max_sweep_reps: a.sweep_reps,
     };
     let mut build = |id: &str| -> skelfix::Result<Box<dyn skelfix::refine::Refiner>> {
-        Ok(methods::build(
-            id,
-            BuildInputs {
-                dataset: ds,
-                model: Some(model),
-                fusion: fd,
-                knn,
-            },
-        )?
-        .refiner)
+        let method = methods::get(id)?;
+        let inputs = BuildInputs {
+            dataset: ds,
+            model: Some(model),
+            fusion: fd,
+            knn,
+        };
+        let lag = a.lag.filter(|_| method.lag_adjustable());
+        Ok(method.build_at_lag(inputs, lag)?.refiner)
     };
     let report = run_suite(&inputs, ids, &mut build, &mut |m| eprintln!("suite: {m}"))?;
     if a.json {
@@ -299,7 +305,7 @@ pub fn refine(a: RefineArgs) -> Result<()> {
     let trained =
         method.load_trained(a.model.as_deref(), ds.as_ref(), &mut |m| eprintln!("{m}"))?;
     let knn = SoftKnnConfig::default();
-    let built = method.build(trained.inputs(ds.as_ref(), &knn))?;
+    let built = method.build_at_lag(trained.inputs(ds.as_ref(), &knn), a.lag)?;
     let (mut tracker, tuning) = (built.refiner, built.tuning);
     if let Some(t) = tuning {
         eprintln!("tuned parameters: {}", serde_json::to_string(&t.config)?);

@@ -22,7 +22,7 @@ pub fn run(a: MethodsArgs) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{:<22} {:<16} {:<7} {:<6} {:<4} summary",
+        "{:<22} {:<22} {:<7} {:<6} {:<4} summary",
         "id", "family", "needs", "causal", "lag"
     );
     for m in METHODS {
@@ -32,15 +32,19 @@ pub fn run(a: MethodsArgs) -> Result<()> {
             _ => "-",
         };
         println!(
-            "{:<22} {:<16} {:<7} {:<6} {:<4} {}",
+            "{:<22} {:<22} {:<7} {:<6} {:<4} {}",
             m.id,
             m.family.label(),
             needs,
             if m.causal() { "yes" } else { "no" },
-            m.lag_frames(),
+            match m.lag_frames() {
+                Some(l) => l.to_string(),
+                None => "all".to_string(),
+            },
             m.summary
         );
     }
+    println!("\nlag: frames read ahead before a frame is given back (all = the whole recording); the fixed-lag methods take --lag N");
     println!(
         "\ndefault (refine without --method): {}",
         methods::DEFAULT_METHOD

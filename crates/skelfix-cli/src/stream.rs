@@ -493,6 +493,16 @@ pub fn run(a: StreamArgs) -> Result<()> {
         ..Default::default()
     };
     config.validate().context("--body-timeout")?;
+    let method = methods::get(&a.method)?;
+    if !method.causal() {
+        // The live path refines each body frame by frame; a method that looks ahead runs on
+        // recordings (refine, eval, view).
+        return Err(skelfix::Error::NotCausal {
+            method: method.id.to_string(),
+            lag: method.lag.to_string(),
+        })
+        .context("stream runs causal methods only (`skelfix methods`: causal = yes); refine the recording instead");
+    }
     let sr = StreamRefiner::new(config, method_factory(&a.method, a.model.as_deref())?)?;
     let sink = Sink::open(&output)?;
     let (tx, rx) = sync_channel::<Out>(a.queue);

@@ -54,6 +54,10 @@ pub enum Error {
     /// The method is tuned on a paired dataset's validation split and none was given.
     #[error("method {method} is tuned on a paired dataset's validation split: give --dataset DIR")]
     NeedsDataset { method: String },
+    /// A method that looks ahead was asked for one frame at once (a per-frame `step`, a live
+    /// stream of a whole-recording method).
+    #[error("method {method} looks ahead ({lag}): it refines recordings (refine, eval) or streams with that latency, not one frame at a time")]
+    NotCausal { method: String, lag: String },
     /// A model directory has no fusion data and no dataset was given to fit it on.
     #[error("{}: the model has no fusion data: give --dataset (the paired dataset it was trained on) once to fit it", model_dir.display())]
     NoFusionData { model_dir: PathBuf },

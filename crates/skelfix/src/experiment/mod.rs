@@ -23,8 +23,8 @@ pub struct MethodResult {
     pub family: MethodFamily,
     /// Whether the output at frame t uses frames up to t only.
     pub causal: bool,
-    /// Frames of look-ahead before frame t is emitted.
-    pub lag_frames: usize,
+    /// Frames of look-ahead before frame t is emitted; `null` for the whole recording.
+    pub lag_frames: Option<usize>,
     #[serde(flatten)]
     pub metrics: Metrics,
     pub per_exercise: BTreeMap<String, ExerciseResult>,
@@ -65,6 +65,22 @@ pub fn evaluate(
     knn: &SoftKnnConfig,
     progress: &mut dyn FnMut(&str, usize, usize),
 ) -> Result<EvalReport> {
+    evaluate_at_lag(ds, model, fusion_data, methods, split, knn, None, progress)
+}
+
+/// [`evaluate`] with the fixed-lag methods at `lag` frames instead of their own (the others
+/// keep theirs).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_at_lag(
+    ds: &PairedDataset,
+    model: &Model,
+    fusion_data: Option<&FusionData>,
+    methods: &[&str],
+    split: Split,
+    knn: &SoftKnnConfig,
+    lag: Option<usize>,
+    progress: &mut dyn FnMut(&str, usize, usize),
+) -> Result<EvalReport> {
     let reps: Vec<_> = ds.split(split).collect();
     // The worst 10% of frames by raw Kinect error, over the whole split.
     let errs: Vec<Vec<Option<f64>>> = reps
@@ -75,12 +91,14 @@ pub fn evaluate(
     let mut out = Vec::new();
     for (mi, id) in methods.iter().enumerate() {
         let method = methods::get(id)?;
-        let built = method.build(BuildInputs {
+        let inputs = BuildInputs {
             dataset: Some(ds),
             model: Some(model),
             fusion: fusion_data,
             knn,
-        })?;
+        };
+        let built = method.build_at_lag(inputs, lag.filter(|_| method.lag_adjustable()))?;
+        let method_lag = built.refiner.lag();
         let (mut tracker, config, tuning) = (built.refiner, built.config, built.tuning);
         let mut acc = Accumulator::default();
         let mut per_ex: BTreeMap<String, Accumulator> = BTreeMap::new();
@@ -99,8 +117,8 @@ pub fn evaluate(
         out.push(MethodResult {
             name: id.to_string(),
             family: method.family,
-            causal: method.causal(),
-            lag_frames: method.lag_frames(),
+            causal: method_lag.is_causal(),
+            lag_frames: method_lag.frames(),
             metrics: acc.finish(),
             per_exercise: per_ex
                 .into_iter()

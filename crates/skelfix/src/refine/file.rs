@@ -5,8 +5,9 @@
 //! streamed: one pass reads it frame by frame to check it, collect its joints (a JSON Lines
 //! file names them line by line) and decide the rate, and a second pass sends each frame
 //! through the refiner's `step` straight to the output ([`crate::io::frames`]), the same
-//! per-frame path `skelfix stream` takes. Memory then stays at a few buffers however long the
-//! recording; the output is byte for byte what the whole-file path
+//! per-frame path `skelfix stream` takes (a method that looks ahead goes through `push` and
+//! `flush`, holding its lag's frames; a whole-recording one holds the recording). Memory then
+//! stays at a few buffers however long the recording; the output is byte for byte what the whole-file path
 //! ([`super::refine_recording`] between [`crate::io::read`] and [`crate::io::write`]) writes,
 //! since both run the same `step` over the same frames from a reset state and format the frames
 //! with the same functions.
@@ -57,8 +58,25 @@ pub fn refine_file(
             let mut reader = FrameReader::open(input, format)?;
             let mut writer = FrameWriter::create(output, scan.joints())?;
             r.reset();
+            let (mut ready, mut written) = (Vec::new(), 0);
             while let Some(f) = reader.next_frame()? {
-                writer.write(&r.step(&f)?)?;
+                r.push(&f, &mut ready)?;
+                for g in ready.drain(..) {
+                    writer.write(&g)?;
+                    written += 1;
+                }
+            }
+            r.flush(&mut ready)?;
+            for g in ready.drain(..) {
+                writer.write(&g)?;
+                written += 1;
+            }
+            if written != reader.frames() {
+                return Err(crate::Error::Data(format!(
+                    "{}: gave back {written} frames for {}",
+                    r.name(),
+                    reader.frames()
+                )));
             }
             writer.finish()?;
             return Ok(FileRefinement {

@@ -8,8 +8,9 @@ use crate::refine::baselines::{HoltParams, Objective, Tuning};
 use crate::refine::drnn::Model;
 use crate::refine::fusion::{trackers, FusionData, SoftKnnConfig, TrackerBuilder};
 use crate::refine::guarded;
+use crate::refine::offline::{butterworth, kf_rts, rts};
 use crate::refine::sanitise::Sanitised;
-use crate::refine::{PassThrough, Refiner};
+use crate::refine::{Lag, PassThrough, Refiner};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -28,6 +29,9 @@ pub enum MethodFamily {
     Baseline,
     /// A classic filter whose parameters a search chooses on a dataset's validation split.
     Tuned,
+    /// A method that looks ahead (a fixed lag or the whole recording): the offline baselines
+    /// and the learned fusion smoothed backward.
+    Offline,
 }
 
 impl MethodFamily {
@@ -38,6 +42,7 @@ impl MethodFamily {
             MethodFamily::Guarded => "learned, guarded",
             MethodFamily::Baseline => "baseline",
             MethodFamily::Tuned => "baseline, tuned",
+            MethodFamily::Offline => "offline (looks ahead)",
         }
     }
 }
@@ -94,6 +99,10 @@ pub enum Build {
     Baseline(fn() -> BaselineConfig),
     /// A classic filter tuned on a dataset's validation split, starting from these parameters.
     Tuned(fn() -> BaselineConfig),
+    /// A smoother of trained networks at a lag (the method's own, or the one asked for).
+    NetworkLagged(fn(&Model, Lag) -> Result<Box<dyn Refiner>>),
+    /// A classic smoother at a lag.
+    BaselineLagged(fn(Lag) -> Result<Box<dyn Refiner>>),
 }
 
 /// One entry of the registry.
@@ -108,19 +117,30 @@ pub struct Method {
     /// The report figures that show it (besides the ones that show every method).
     pub figures: &'static [Figure],
     pub build: Build,
+    /// How far ahead the method reads: causal, a fixed lag (the default of one a `--lag`
+    /// may change), or the whole recording.
+    pub lag: Lag,
 }
 
 impl Method {
-    /// Whether the output at frame t depends only on frames up to t (every method so far).
+    /// Whether the output at frame t depends only on frames up to t.
     pub fn causal(&self) -> bool {
-        true
+        self.lag.is_causal()
     }
-    /// Frames of look-ahead the method needs before it emits frame t.
-    pub fn lag_frames(&self) -> usize {
-        0
+    /// Frames of look-ahead the method needs before it emits frame t; `None` for the whole
+    /// recording.
+    pub fn lag_frames(&self) -> Option<usize> {
+        self.lag.frames()
+    }
+    /// A fixed-lag method, whose lag can be chosen ([`Method::build_at_lag`]).
+    pub fn lag_adjustable(&self) -> bool {
+        matches!(self.lag, Lag::Frames(l) if l > 0)
     }
     pub fn needs_model(&self) -> bool {
-        matches!(self.build, Build::Network(_) | Build::Fused(_))
+        matches!(
+            self.build,
+            Build::Network(_) | Build::Fused(_) | Build::NetworkLagged(_)
+        )
     }
     /// The fusion data fitted beside a model (the shipped model has none).
     pub fn needs_fusion_data(&self) -> bool {
@@ -155,6 +175,7 @@ impl Method {
             needs_dataset: self.needs_dataset(),
             causal: self.causal(),
             lag_frames: self.lag_frames(),
+            lag_adjustable: self.lag_adjustable(),
             paper: self.paper,
             parameters: match self.build {
                 Build::Baseline(c) | Build::Tuned(c) => Some(c().to_json()),
@@ -174,7 +195,10 @@ pub struct MethodInfo {
     pub needs_fusion_data: bool,
     pub needs_dataset: bool,
     pub causal: bool,
-    pub lag_frames: usize,
+    /// Frames of look-ahead; `null` for the whole recording.
+    pub lag_frames: Option<usize>,
+    /// Whether `--lag` may choose the lag.
+    pub lag_adjustable: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub paper: Option<PaperResult>,
     /// A baseline's parameters (a tuned one's starting point).
@@ -183,7 +207,24 @@ pub struct MethodInfo {
 }
 
 use Figure::{JerkHistogramBaselines as HB, JerkHistogramPaper as HP, PerJointApe as PJ};
-use MethodFamily::{Baseline as B, Guarded as G, Paper as P, Raw as R, Tuned as T};
+use MethodFamily::{Baseline as B, Guarded as G, Offline as O, Paper as P, Raw as R, Tuned as T};
+
+/// Causal: no look-ahead.
+const C: Lag = Lag::CAUSAL;
+/// Reads the whole recording first.
+const W: Lag = Lag::Whole;
+/// The fixed-lag methods' default lag (frames, 1/3 s at 30 Hz).
+pub const DEFAULT_LAG_FRAMES: usize = 10;
+const L: Lag = Lag::Frames(DEFAULT_LAG_FRAMES);
+
+fn swap_fix(_: Lag) -> Result<Box<dyn Refiner>> {
+    crate::refine::swaps::swap_fix()
+}
+
+fn cv_rts(lag: Lag) -> Result<Box<dyn Refiner>> {
+    let id = if lag == Lag::Whole { "rts" } else { "rts-lag" };
+    rts::cv_rts(id, &baselines::KalmanCvParams::default(), lag)
+}
 
 macro_rules! params {
     ($family:expr, $params:expr) => {{
@@ -195,35 +236,44 @@ macro_rules! params {
 }
 
 /// Every method, in table order: raw, the paper's trackers in its order, the classic filters,
-/// their tuned forms.
+/// the offline ones (which look ahead), the classic filters' tuned forms.
 #[rustfmt::skip]
 pub static METHODS: &[Method] = &[
-    Method { id: "kinect", family: R, summary: "raw input, unchanged", paper: paper(0.058, 0.0063), figures: &[HP, HB, PJ], build: Build::Raw },
-    Method { id: "pdrnn", family: P, summary: "pDRNN pose correction alone (Sec. 3)", paper: paper(0.026, 0.006), figures: &[HP, PJ], build: Build::Network(trackers::pdrnn) },
-    Method { id: "sknn", family: P, summary: "soft-KNN: neighbours of the pDRNN pose, gated by vDRNN (Sec. 4.1)", paper: paper(0.0427, 0.0016), figures: &[HP], build: Build::Fused(trackers::sknn) },
-    Method { id: "kf", family: P, summary: "Kalman fusion: pDRNN measurement, vDRNN control (Sec. 4.2)", paper: paper(0.0297, 0.0016), figures: &[HP, PJ], build: Build::Network(trackers::kf) },
-    Method { id: "sknnkf", family: P, summary: "Kalman fusion, then soft-KNN gated by vDRNN+ (Sec. 4.3)", paper: paper(0.0454, 0.0011), figures: &[HP, HB, PJ], build: Build::Fused(trackers::sknnkf) },
-    Method { id: "sknn-pdrnn", family: P, summary: "ablation: soft-KNN on the raw pose, without pDRNN", paper: paper_says("APE above Kinect's"), figures: &[], build: Build::Fused(trackers::sknn_pdrnn) },
-    Method { id: "sknn-vdrnn", family: P, summary: "ablation: soft-KNN gated by the raw velocity, without vDRNN", paper: paper_says("no number given"), figures: &[], build: Build::Fused(trackers::sknn_vdrnn) },
-    Method { id: "naive-sknn", family: P, summary: "ablation: soft-KNN with the previous pDRNN pose in Eq. 5", paper: paper_says("small AJE reduction"), figures: &[], build: Build::Fused(trackers::naive_sknn) },
-    Method { id: "kf-pdrnn", family: P, summary: "ablation: Kalman with the raw velocity as control", paper: paper_says("APE above Kinect's; AJE near the fused methods'"), figures: &[], build: Build::Fused(trackers::kf_pdrnn) },
-    Method { id: "kf-guarded", family: G, summary: "kf where it is no jerkier than kalman-cv, kalman-cv elsewhere; all 25 joints, the recording's bone lengths", paper: None, figures: &[PJ], build: Build::Network(guarded::kf_guarded) },
-    Method { id: "pdrnn-guarded", family: G, summary: "pdrnn behind the same guard", paper: None, figures: &[], build: Build::Network(guarded::pdrnn_guarded) },
-    Method { id: "holt-gesture", family: B, summary: "Kinect SDK Holt filter, gesture preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::GESTURE)) },
-    Method { id: "holt-menu", family: B, summary: "Kinect SDK Holt filter, menu preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::MENU)) },
-    Method { id: "holt-smooth", family: B, summary: "Kinect SDK Holt filter, very smooth preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::SMOOTH)) },
-    Method { id: "one-euro", family: B, summary: "One Euro filter (with the 2023 derivative fix)", paper: None, figures: &[], build: Build::Baseline(params!(one_euro::FAMILY, baselines::OneEuroParams::default())) },
-    Method { id: "kalman-cv", family: B, summary: "per-joint constant-velocity Kalman filter", paper: None, figures: &[], build: Build::Baseline(params!(kalman::CV_FAMILY, baselines::KalmanCvParams::default())) },
-    Method { id: "kalman-ca", family: B, summary: "per-joint constant-acceleration Kalman filter", paper: None, figures: &[], build: Build::Baseline(params!(kalman::CA_FAMILY, baselines::KalmanCaParams::default())) },
-    Method { id: "savgol", family: B, summary: "causal Savitzky-Golay filter", paper: None, figures: &[], build: Build::Baseline(params!(savgol::SAVGOL_FAMILY, baselines::SavGolParams::default())) },
-    Method { id: "moving-average", family: B, summary: "causal moving average", paper: None, figures: &[], build: Build::Baseline(params!(savgol::MOVING_AVERAGE_FAMILY, baselines::MovingAverageParams::default())) },
-    Method { id: "ema", family: B, summary: "exponential smoothing, time constant 0.05 s", paper: None, figures: &[], build: Build::Baseline(params!(baselines::ema::FAMILY, baselines::ema::EmaParams::default())) },
-    Method { id: "holt-tuned", family: T, summary: "Holt, tuned on the validation split", paper: None, figures: &[HB, PJ], build: Build::Tuned(params!(holt::FAMILY, HoltParams::GESTURE)) },
-    Method { id: "one-euro-tuned", family: T, summary: "One Euro, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(one_euro::FAMILY, baselines::OneEuroParams::default())) },
-    Method { id: "kalman-cv-tuned", family: T, summary: "constant-velocity Kalman, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(kalman::CV_FAMILY, baselines::KalmanCvParams::default())) },
-    Method { id: "kalman-ca-tuned", family: T, summary: "constant-acceleration Kalman, tuned on the validation split", paper: None, figures: &[], build: Build::Tuned(params!(kalman::CA_FAMILY, baselines::KalmanCaParams::default())) },
-    Method { id: "savgol-tuned", family: T, summary: "Savitzky-Golay, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(savgol::SAVGOL_FAMILY, baselines::SavGolParams::default())) },
-    Method { id: "moving-average-tuned", family: T, summary: "moving average, tuned on the validation split", paper: None, figures: &[], build: Build::Tuned(params!(savgol::MOVING_AVERAGE_FAMILY, baselines::MovingAverageParams::default())) },
+    Method { id: "kinect", family: R, summary: "raw input, unchanged", paper: paper(0.058, 0.0063), figures: &[HP, HB, PJ], build: Build::Raw, lag: C },
+    Method { id: "pdrnn", family: P, summary: "pDRNN pose correction alone (Sec. 3)", paper: paper(0.026, 0.006), figures: &[HP, PJ], build: Build::Network(trackers::pdrnn), lag: C },
+    Method { id: "sknn", family: P, summary: "soft-KNN: neighbours of the pDRNN pose, gated by vDRNN (Sec. 4.1)", paper: paper(0.0427, 0.0016), figures: &[HP], build: Build::Fused(trackers::sknn), lag: C },
+    Method { id: "kf", family: P, summary: "Kalman fusion: pDRNN measurement, vDRNN control (Sec. 4.2)", paper: paper(0.0297, 0.0016), figures: &[HP, PJ], build: Build::Network(trackers::kf), lag: C },
+    Method { id: "sknnkf", family: P, summary: "Kalman fusion, then soft-KNN gated by vDRNN+ (Sec. 4.3)", paper: paper(0.0454, 0.0011), figures: &[HP, HB, PJ], build: Build::Fused(trackers::sknnkf), lag: C },
+    Method { id: "sknn-pdrnn", family: P, summary: "ablation: soft-KNN on the raw pose, without pDRNN", paper: paper_says("APE above Kinect's"), figures: &[], build: Build::Fused(trackers::sknn_pdrnn), lag: C },
+    Method { id: "sknn-vdrnn", family: P, summary: "ablation: soft-KNN gated by the raw velocity, without vDRNN", paper: paper_says("no number given"), figures: &[], build: Build::Fused(trackers::sknn_vdrnn), lag: C },
+    Method { id: "naive-sknn", family: P, summary: "ablation: soft-KNN with the previous pDRNN pose in Eq. 5", paper: paper_says("small AJE reduction"), figures: &[], build: Build::Fused(trackers::naive_sknn), lag: C },
+    Method { id: "kf-pdrnn", family: P, summary: "ablation: Kalman with the raw velocity as control", paper: paper_says("APE above Kinect's; AJE near the fused methods'"), figures: &[], build: Build::Fused(trackers::kf_pdrnn), lag: C },
+    Method { id: "kf-guarded", family: G, summary: "kf where it is no jerkier than kalman-cv, kalman-cv elsewhere; all 25 joints, the recording's bone lengths", paper: None, figures: &[PJ], build: Build::Network(guarded::kf_guarded), lag: C },
+    Method { id: "pdrnn-guarded", family: G, summary: "pdrnn behind the same guard", paper: None, figures: &[], build: Build::Network(guarded::pdrnn_guarded), lag: C },
+    Method { id: "swap-fix", family: B, summary: "left/right limb swaps detected by temporal consistency and exchanged back, nothing else", paper: None, figures: &[], build: Build::BaselineLagged(swap_fix), lag: C },
+    Method { id: "holt-gesture", family: B, summary: "Kinect SDK Holt filter, gesture preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::GESTURE)), lag: C },
+    Method { id: "holt-menu", family: B, summary: "Kinect SDK Holt filter, menu preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::MENU)), lag: C },
+    Method { id: "holt-smooth", family: B, summary: "Kinect SDK Holt filter, very smooth preset", paper: None, figures: &[], build: Build::Baseline(params!(holt::FAMILY, HoltParams::SMOOTH)), lag: C },
+    Method { id: "one-euro", family: B, summary: "One Euro filter (with the 2023 derivative fix)", paper: None, figures: &[], build: Build::Baseline(params!(one_euro::FAMILY, baselines::OneEuroParams::default())), lag: C },
+    Method { id: "kalman-cv", family: B, summary: "per-joint constant-velocity Kalman filter", paper: None, figures: &[], build: Build::Baseline(params!(kalman::CV_FAMILY, baselines::KalmanCvParams::default())), lag: C },
+    Method { id: "kalman-ca", family: B, summary: "per-joint constant-acceleration Kalman filter", paper: None, figures: &[], build: Build::Baseline(params!(kalman::CA_FAMILY, baselines::KalmanCaParams::default())), lag: C },
+    Method { id: "savgol", family: B, summary: "causal Savitzky-Golay filter", paper: None, figures: &[], build: Build::Baseline(params!(savgol::SAVGOL_FAMILY, baselines::SavGolParams::default())), lag: C },
+    Method { id: "moving-average", family: B, summary: "causal moving average", paper: None, figures: &[], build: Build::Baseline(params!(savgol::MOVING_AVERAGE_FAMILY, baselines::MovingAverageParams::default())), lag: C },
+    Method { id: "ema", family: B, summary: "exponential smoothing, time constant 0.05 s", paper: None, figures: &[], build: Build::Baseline(params!(baselines::ema::FAMILY, baselines::ema::EmaParams::default())), lag: C },
+    Method { id: "butterworth", family: O, summary: "zero-phase Butterworth, 6 Hz, 4th order (2nd-order forward and back), Pose2Sim's default", paper: None, figures: &[HB], build: Build::Baseline(params!(butterworth::FAMILY, butterworth::ButterworthParams::default())), lag: W },
+    Method { id: "hampel-butterworth", family: O, summary: "Hampel outlier pass (window 7, 3 sigma, MAD), then butterworth", paper: None, figures: &[], build: Build::Baseline(params!(butterworth::HAMPEL_FAMILY, butterworth::HampelButterworthParams::default())), lag: W },
+    Method { id: "rts", family: O, summary: "kalman-cv smoothed backward over the whole recording (RTS)", paper: None, figures: &[], build: Build::BaselineLagged(cv_rts), lag: W },
+    Method { id: "rts-lag", family: O, summary: "kalman-cv with a fixed-lag RTS smoother (--lag frames, default 10)", paper: None, figures: &[], build: Build::BaselineLagged(cv_rts), lag: L },
+    Method { id: "kf-rts", family: O, summary: "kf smoothed backward over the whole recording (RTS on the Kalman fusion)", paper: None, figures: &[HB, PJ], build: Build::NetworkLagged(kf_rts::kf_smoothed), lag: W },
+    Method { id: "kf-rts-butterworth", family: O, summary: "kf-rts, then butterworth on every joint", paper: None, figures: &[HB], build: Build::NetworkLagged(kf_rts::kf_rts_butterworth), lag: W },
+    Method { id: "kf-bi", family: O, summary: "kf-rts forward and over the recording played backward, averaged, then butterworth", paper: None, figures: &[], build: Build::NetworkLagged(kf_rts::kf_bidirectional), lag: W },
+    Method { id: "kf-lag", family: O, summary: "kf with a fixed-lag RTS smoother (--lag frames, default 10)", paper: None, figures: &[], build: Build::NetworkLagged(kf_rts::kf_smoothed), lag: L },
+    Method { id: "holt-tuned", family: T, summary: "Holt, tuned on the validation split", paper: None, figures: &[HB, PJ], build: Build::Tuned(params!(holt::FAMILY, HoltParams::GESTURE)), lag: C },
+    Method { id: "one-euro-tuned", family: T, summary: "One Euro, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(one_euro::FAMILY, baselines::OneEuroParams::default())), lag: C },
+    Method { id: "kalman-cv-tuned", family: T, summary: "constant-velocity Kalman, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(kalman::CV_FAMILY, baselines::KalmanCvParams::default())), lag: C },
+    Method { id: "kalman-ca-tuned", family: T, summary: "constant-acceleration Kalman, tuned on the validation split", paper: None, figures: &[], build: Build::Tuned(params!(kalman::CA_FAMILY, baselines::KalmanCaParams::default())), lag: C },
+    Method { id: "savgol-tuned", family: T, summary: "Savitzky-Golay, tuned on the validation split", paper: None, figures: &[HB], build: Build::Tuned(params!(savgol::SAVGOL_FAMILY, baselines::SavGolParams::default())), lag: C },
+    Method { id: "moving-average-tuned", family: T, summary: "moving average, tuned on the validation split", paper: None, figures: &[], build: Build::Tuned(params!(savgol::MOVING_AVERAGE_FAMILY, baselines::MovingAverageParams::default())), lag: C },
 ];
 
 /// The method `refine` runs when none is named.
@@ -294,12 +344,39 @@ pub struct Built {
 impl Method {
     /// Builds the method; a tuned one is first tuned on the dataset's validation split.
     pub fn build(&self, inputs: BuildInputs<'_>) -> Result<Built> {
-        let mut built = self.build_bare(inputs)?;
+        self.build_at_lag(inputs, None)
+    }
+
+    /// Builds the method with a lag of `lag` frames instead of its own (a fixed-lag method
+    /// only; `None` keeps the registry's).
+    pub fn build_at_lag(&self, inputs: BuildInputs<'_>, lag: Option<usize>) -> Result<Built> {
+        let lag = match lag {
+            None => self.lag,
+            Some(l) if self.lag_adjustable() => Lag::Frames(l),
+            Some(l) => {
+                return Err(Error::config(
+                    "lag",
+                    l,
+                    format!(
+                        "method {} has no adjustable lag (it looks ahead {}); the fixed-lag methods are {}",
+                        self.id,
+                        self.lag,
+                        METHODS
+                            .iter()
+                            .filter(|m| m.lag_adjustable())
+                            .map(|m| m.id)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ))
+            }
+        };
+        let mut built = self.build_bare(inputs, lag)?;
         built.refiner = Box::new(Sanitised::new(built.refiner));
         Ok(built)
     }
 
-    fn build_bare(&self, inputs: BuildInputs<'_>) -> Result<Built> {
+    fn build_bare(&self, inputs: BuildInputs<'_>, lag: Lag) -> Result<Built> {
         let id = self.id;
         let model = || {
             inputs.model.ok_or_else(|| Error::NeedsModel {
@@ -314,6 +391,16 @@ impl Method {
             },
             Build::Network(build) => Built {
                 refiner: build(model()?)?,
+                config: None,
+                tuning: None,
+            },
+            Build::NetworkLagged(build) => Built {
+                refiner: build(model()?, lag)?,
+                config: None,
+                tuning: None,
+            },
+            Build::BaselineLagged(build) => Built {
+                refiner: build(lag)?,
                 config: None,
                 tuning: None,
             },

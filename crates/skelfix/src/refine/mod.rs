@@ -1,5 +1,8 @@
-//! Refiners: every method, from raw pass-through to the fused trackers, is a causal per-frame
-//! filter. Batch evaluation, streaming and benchmarks all drive the same [`Refiner::step`], so
+//! Refiners: every method, from raw pass-through to the fused trackers and the offline
+//! smoothers, is one [`Refiner`]. A causal method is a per-frame filter driven by
+//! [`Refiner::step`]; a method that looks ahead ([`Lag`]) is driven by [`Refiner::push`] and
+//! [`Refiner::flush`], which give frame t back once the frames it needs have arrived. Batch
+//! evaluation ([`run`]), file refinement, streaming and benchmarks all drive the same calls, so
 //! offline and live results cannot differ.
 
 pub mod baselines;
@@ -10,30 +13,121 @@ pub mod guard_bones;
 pub mod guard_config;
 pub mod guarded;
 pub mod methods;
+pub mod offline;
 pub mod sanitise;
+pub mod swaps;
 
 use crate::skeleton::{Frame, Sequence};
 use crate::Result;
 
-/// A causal filter: the output for frame t depends only on frames up to t.
+/// How far ahead of frame t a method reads before it gives frame t back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Lag {
+    /// Frame `t` is given back at step `t + L` (`Frames(0)`: causal).
+    Frames(usize),
+    /// The whole recording (up to the next frame without a body) is read first.
+    Whole,
+}
+
+impl Lag {
+    pub const CAUSAL: Lag = Lag::Frames(0);
+    pub fn is_causal(self) -> bool {
+        self == Lag::CAUSAL
+    }
+    /// Frames of look-ahead; `None` for the whole recording.
+    pub fn frames(self) -> Option<usize> {
+        match self {
+            Lag::Frames(l) => Some(l),
+            Lag::Whole => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Lag {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Lag::Frames(l) => write!(f, "{l} frames"),
+            Lag::Whole => f.write_str("the whole recording"),
+        }
+    }
+}
+
+/// A refinement method. A causal one (the default) refines frame by frame with [`step`]; one
+/// with a [`Lag`] overrides [`push`] and [`flush`] and refuses [`step`].
+///
+/// [`step`]: Refiner::step
+/// [`push`]: Refiner::push
+/// [`flush`]: Refiner::flush
 pub trait Refiner: Send {
     /// The method's CLI id.
     fn name(&self) -> &str;
-    /// Forget all state (a new sequence, or tracking lost).
+    /// Forget all state (a new sequence, or tracking lost); frames held back are dropped.
     fn reset(&mut self);
-    /// Refines one frame. In steady state this allocates nothing.
+    /// Refines one frame (a causal method). In steady state this allocates nothing.
     fn step(&mut self, frame: &Frame) -> Result<Frame>;
+    /// The look-ahead the method needs.
+    fn lag(&self) -> Lag {
+        Lag::CAUSAL
+    }
+    /// Takes frame t and appends to `out` the refined frames now ready, in input order: frame
+    /// t - L for a lag of L frames once L frames have followed it, nothing for a whole-recording
+    /// method. A causal method gives frame t itself.
+    fn push(&mut self, frame: &Frame, out: &mut Vec<Frame>) -> Result<()> {
+        out.push(self.step(frame)?);
+        Ok(())
+    }
+    /// Appends every frame still held back (the end of the recording, or before a reset) and
+    /// starts afresh.
+    fn flush(&mut self, _out: &mut Vec<Frame>) -> Result<()> {
+        Ok(())
+    }
 }
 
-/// Offline refinement: a loop over `step` from a reset state.
+/// The error a method that looks ahead gives when asked for one frame at once.
+pub(crate) fn needs_look_ahead(name: &str, lag: Lag) -> crate::Error {
+    crate::Error::NotCausal {
+        method: name.to_string(),
+        lag: lag.to_string(),
+    }
+}
+
+/// Offline refinement: every frame through `push` from a reset state, then `flush`; each frame
+/// comes back at its own time, whatever the method's lag.
 pub fn run(r: &mut dyn Refiner, seq: &Sequence) -> Result<Sequence> {
     r.reset();
     let mut out = Sequence::new(seq.joints, seq.source.clone());
     out.frames.reserve(seq.len());
     for f in &seq.frames {
-        out.frames.push(r.step(f)?);
+        r.push(f, &mut out.frames)?;
     }
+    r.flush(&mut out.frames)?;
+    check_frames_returned(r.name(), &seq.frames, &out.frames)?;
     Ok(out)
+}
+
+/// A method must give every input frame back once, at its own time, in order.
+pub(crate) fn check_frames_returned(name: &str, input: &[Frame], output: &[Frame]) -> Result<()> {
+    let bad = (input.len() != output.len())
+        .then_some(input.len().min(output.len()))
+        .or_else(|| {
+            input
+                .iter()
+                .zip(output)
+                .position(|(a, b)| a.time.to_bits() != b.time.to_bits())
+        });
+    match bad {
+        None => Ok(()),
+        Some(frame) => Err(crate::Error::Sequence {
+            frame,
+            joint: None,
+            message: format!(
+                "{name} gave {} frames back for {} (frame times must match the input's)",
+                output.len(),
+                input.len()
+            ),
+        }),
+    }
 }
 
 /// The frame rate every method works at (Hz): the networks were trained on 30 Hz Kinect

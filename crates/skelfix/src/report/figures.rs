@@ -145,14 +145,15 @@ pub(super) fn figures(report: &EvalReport, worst: &[WorstFrame]) -> Vec<FigureFi
                 MethodFamily::Baseline => color(1),
                 MethodFamily::Tuned => color(2),
                 MethodFamily::Guarded => color(3),
+                MethodFamily::Offline => color(4),
             },
         })
         .collect();
     figs.push(FigureFile {
         stem: "pareto".into(),
-        caption: "Accuracy against smoothness: APE (mm) and AJE (m/frame^3, log) of every method; blue the paper's trackers, orange the classic filters at their documented defaults, green the tuned ones, black raw Kinect. The dashed line joins the methods no other method beats on both. Every method is causal (no look-ahead); the label gives its median per-frame time on one core.".into(),
+        caption: "Accuracy against smoothness: APE (mm) and AJE (m/frame^3, log) of every method; blue the paper's trackers, orange the classic filters at their documented defaults, green the tuned ones, red the guarded learned ones, purple the offline methods (they look ahead: a fixed lag or the whole recording), black raw Kinect. The dashed line joins the methods no other method beats on both. The label gives the median per-frame time on one core.".into(),
         canvas: charts::pareto(
-            &format!("APE against AJE, {} split (all methods causal; label: per-frame time)", report.split),
+            &format!("APE against AJE, {} split (label: per-frame time)", report.split),
             "APE (mm)",
             "AJE (m/frame^3, log)",
             &points,

@@ -188,7 +188,7 @@ mod tests {
             name: name.into(),
             family: family(name),
             causal: true,
-            lag_frames: 0,
+            lag_frames: Some(0),
             metrics,
             per_exercise: [(
                 "m01".to_string(),

@@ -104,8 +104,14 @@ impl<const N: usize> PolyKalman<N> {
         }
     }
 
+    /// The filtered state and covariance of each axis after the last step (the RTS smoother's
+    /// record; meaningless before the first step).
+    pub(crate) fn state(&self) -> (&[[f64; N]; 3], &[[[f64; N]; N]; 3]) {
+        (&self.x, &self.p)
+    }
+
     /// `F[i][j] = dt^(j-i) / (j-i)!` for j >= i.
-    fn transition(dt: f64) -> [[f64; N]; N] {
+    pub(crate) fn transition(dt: f64) -> [[f64; N]; N] {
         let mut f = [[0.0; N]; N];
         for (i, row) in f.iter_mut().enumerate() {
             for (j, v) in row.iter_mut().enumerate().skip(i) {
@@ -118,7 +124,7 @@ impl<const N: usize> PolyKalman<N> {
     /// The continuous white-noise model's Q: for state derivatives i, j of an (N-1)-th order
     /// integrator driven by noise of density q, `Q[i][j] = q dt^(2N-1-i-j) / ((N-1-i)! (N-1-j)!
     /// (2N-1-i-j))`, which gives BASELINES.md's matrices for N = 2 and 3.
-    fn process_noise(&self, dt: f64) -> [[f64; N]; N] {
+    pub(crate) fn process_noise(&self, dt: f64) -> [[f64; N]; N] {
         let fact = |k: usize| (1..=k).fold(1.0, |a, i| a * i as f64);
         let mut q = [[0.0; N]; N];
         for (i, row) in q.iter_mut().enumerate() {

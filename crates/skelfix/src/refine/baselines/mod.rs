@@ -136,10 +136,12 @@ pub(crate) mod tests {
             .collect()
     }
 
-    /// Every fixed-parameter baseline of the registry.
+    /// Every causal fixed-parameter baseline of the registry (the offline ones have their
+    /// own properties in `refine::offline`).
     fn all_configs() -> Vec<(String, BaselineConfig)> {
         crate::refine::methods::METHODS
             .iter()
+            .filter(|m| m.causal())
             .filter_map(|m| match m.build {
                 crate::refine::methods::Build::Baseline(c) => Some((m.id.to_string(), c())),
                 _ => None,

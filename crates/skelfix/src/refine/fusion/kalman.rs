@@ -150,6 +150,13 @@ impl DiagonalKalman {
     pub fn state(&self) -> &PoseVector {
         &self.x
     }
+    /// The filtered variances of the last step (m^2, 48); the RTS smoother needs them.
+    pub fn variance(&self) -> &PoseVector {
+        &self.p
+    }
+    pub fn params(&self) -> &KalmanParams {
+        &self.params
+    }
 }
 
 /// `kf`: the Kalman fusion of pDRNN (measurement) and vDRNN (control) as a refiner.
