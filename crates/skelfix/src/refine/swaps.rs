@@ -70,19 +70,22 @@ impl SwapDetector {
         self.last_flags = [false; 2];
     }
 
-    /// Mean displacement of a limb pair from `prev`, as given and exchanged; `None` when a
-    /// joint of the pair is missing in either frame.
+    /// Mean displacement of a limb pair from `prev`, as given and exchanged, over the joint
+    /// twins present in both frames (a recording without hand tips still has arms); `None`
+    /// with fewer than two twins.
     fn costs(prev: &Frame, f: &Frame, limb: &[JointId]) -> Option<(f64, f64)> {
         let (mut keep, mut swap, mut n) = (0.0, 0.0, 0.0);
         for &l in limb {
             let r = l.mirror();
-            let (pl, pr) = (prev.get(l)?, prev.get(r)?);
-            let (fl, fr) = (f.get(l)?, f.get(r)?);
+            let (Some(pl), Some(pr), Some(fl), Some(fr)) = (prev.get(l), prev.get(r), f.get(l), f.get(r))
+            else {
+                continue;
+            };
             keep += (fl - pl).norm() + (fr - pr).norm();
             swap += (fr - pl).norm() + (fl - pr).norm();
             n += 2.0;
         }
-        Some((keep / n, swap / n))
+        (n >= 4.0).then(|| (keep / n, swap / n))
     }
 
     /// Checks one frame; returns it with swapped limb pairs exchanged back.
