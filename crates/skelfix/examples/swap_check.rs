@@ -27,7 +27,10 @@ fn swap_sides(f: &Frame) -> Frame {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--recording").collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--recording")
+        .collect();
     let Some(ds_path) = args.first() else {
         return Err("usage: swap_check DATASET [REC...]".into());
     };
@@ -81,7 +84,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
     let per_k = |a: usize| 1000.0 * a as f64 / clean_frames.max(1) as f64;
-    println!("simulated swaps on the UI-PRMD test split ({} frames):", swapped_frames + clean_frames);
+    println!(
+        "simulated swaps on the UI-PRMD test split ({} frames):",
+        swapped_frames + clean_frames
+    );
     println!(
         "  {episodes} swap episodes: {:.1}% detected (a frame flagged), {:.1}% flagged on every frame; {:.1}% of {swapped_frames} swapped frames with the arms exchanged back",
         pct(found_any, episodes),
@@ -106,7 +112,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             flagged += flag as usize;
             prev = flag;
         }
-        let name = std::path::Path::new(p).file_name().and_then(|s| s.to_str()).unwrap_or(p);
+        let name = std::path::Path::new(p)
+            .file_name()
+            .and_then(|s| s.to_str())
+            .unwrap_or(p);
         let first: Vec<String> = onsets.iter().take(4).map(|t| format!("{t:.2}s")).collect();
         println!(
             "{name}: {} frames, {} flag onsets, {flagged} flagged frames; first at {}",

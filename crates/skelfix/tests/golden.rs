@@ -17,7 +17,11 @@ fn baselines_match_their_golden_files() {
     assert_eq!(input.len(), 45);
     for m in methods::of_family(MethodFamily::Baseline) {
         let id = m.id;
-        let mut r = m.baseline_config().unwrap().build(id).unwrap();
+        // Filters with parameters; swap-fix (a pre-pass without any) has its own tests.
+        let Some(config) = m.baseline_config() else {
+            continue;
+        };
+        let mut r = config.build(id).unwrap();
         let got = run(r.as_mut(), &input).unwrap();
         let want = csv::read(&dir.join(format!("{id}.csv"))).unwrap();
         assert_eq!(got.len(), want.len(), "{id}");

@@ -77,7 +77,8 @@ impl SwapDetector {
         let (mut keep, mut swap, mut n) = (0.0, 0.0, 0.0);
         for &l in limb {
             let r = l.mirror();
-            let (Some(pl), Some(pr), Some(fl), Some(fr)) = (prev.get(l), prev.get(r), f.get(l), f.get(r))
+            let (Some(pl), Some(pr), Some(fl), Some(fr)) =
+                (prev.get(l), prev.get(r), f.get(l), f.get(r))
             else {
                 continue;
             };

@@ -93,6 +93,38 @@ pub fn kf_bidirectional(model: &Model, _: Lag) -> Result<Box<dyn Refiner>> {
     )))
 }
 
+/// `kf-guarded-butterworth`: the default causal method (`kf-guarded`, safe on recordings it
+/// was not trained on), then the zero-phase Butterworth at its defaults: the offline method
+/// for users' recordings, where the unguarded `kf-rts-butterworth` and `kf-bi` make raw
+/// input from other labs worse (bone lengths, still joints).
+pub fn kf_guarded_butterworth(model: &Model, _: Lag) -> Result<Box<dyn Refiner>> {
+    use crate::refine::baselines::FilterParams;
+    let low_pass = super::butterworth::ButterworthParams::default().refiner("butterworth")?;
+    Ok(Box::new(super::chain::Chain::new(
+        "kf-guarded-butterworth",
+        crate::refine::guarded::kf_guarded(model)?,
+        low_pass,
+    )))
+}
+
+/// `kf-guarded-bi`: `kf-guarded` run forward and over the recording played backward,
+/// averaged ([`super::bidirectional`]), then the zero-phase Butterworth: both directions'
+/// guards keep it from making raw input worse, the average cancels each direction's lag.
+pub fn kf_guarded_bidirectional(model: &Model, _: Lag) -> Result<Box<dyn Refiner>> {
+    use crate::refine::baselines::FilterParams;
+    let both = super::bidirectional::Bidirectional::new(
+        "kf-guarded-bi",
+        crate::refine::guarded::kf_guarded(model)?,
+        crate::refine::guarded::kf_guarded(model)?,
+    );
+    let low_pass = super::butterworth::ButterworthParams::default().refiner("butterworth")?;
+    Ok(Box::new(super::chain::Chain::new(
+        "kf-guarded-bi",
+        Box::new(both),
+        low_pass,
+    )))
+}
+
 impl Smoothable for FusionRecords {
     type Record = FusionRecord;
     fn name(&self) -> &str {
