@@ -34,6 +34,89 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             },
         ),
         (
+            "still vel .3",
+            GuardConfig {
+                follow_velocity_time_s: 0.3,
+                follow_velocity_below_m_per_s: 0.15,
+                ..d()
+            },
+        ),
+        (
+            "still vel .6",
+            GuardConfig {
+                follow_velocity_time_s: 0.6,
+                follow_velocity_below_m_per_s: 0.15,
+                ..d()
+            },
+        ),
+        (
+            "still vel .6 <.08",
+            GuardConfig {
+                follow_velocity_time_s: 0.6,
+                follow_velocity_below_m_per_s: 0.08,
+                ..d()
+            },
+        ),
+        (
+            "v0.2<0.1",
+            GuardConfig {
+                follow_velocity_time_s: 0.2,
+                follow_velocity_below_m_per_s: 0.1,
+                ..d()
+            },
+        ),
+        (
+            "v0.3<0.1",
+            GuardConfig {
+                follow_velocity_time_s: 0.3,
+                follow_velocity_below_m_per_s: 0.1,
+                ..d()
+            },
+        ),
+        (
+            "v0.2<0.15",
+            GuardConfig {
+                follow_velocity_time_s: 0.2,
+                follow_velocity_below_m_per_s: 0.15,
+                ..d()
+            },
+        ),
+        (
+            "v0.3<0.12",
+            GuardConfig {
+                follow_velocity_time_s: 0.3,
+                follow_velocity_below_m_per_s: 0.12,
+                ..d()
+            },
+        ),
+        (
+            "v.3<.1 r1.3",
+            GuardConfig {
+                follow_velocity_time_s: 0.3,
+                follow_velocity_below_m_per_s: 0.1,
+                jerk_ratio_max: 1.3,
+                ..d()
+            },
+        ),
+        (
+            "v.3<.1 r1.2",
+            GuardConfig {
+                follow_velocity_time_s: 0.3,
+                follow_velocity_below_m_per_s: 0.1,
+                jerk_ratio_max: 1.2,
+                ..d()
+            },
+        ),
+        (
+            "v.4<.1",
+            GuardConfig {
+                follow_velocity_time_s: 0.4,
+                follow_velocity_below_m_per_s: 0.1,
+
+                ..d()
+            },
+        ),
+        (
             "rigid ends",
             GuardConfig {
                 bound_extremities: false,
@@ -200,7 +283,7 @@ fn main() -> skelfix::Result<()> {
             .as_ref()
             .map_or((f64::NAN, f64::NAN), |u| (u.ape_m, u.aje_m_per_frame3));
         println!(
-            "{:<10} {:>8.1} {:>8.5} {:>14.3} {:>5} {:>5} {:>6} {:>7.2}",
+            "{:<10} {:>8.1} {:>8.6} {:>14.3} {:>5} {:>5} {:>6} {:>7.2}",
             m.method,
             ape * 1e3,
             aje,

@@ -49,6 +49,9 @@ pub struct GuardConfig {
     /// cancel in the average, a real motion's do not: a noisy still joint's path length would
     /// otherwise let its correction wander by the jitter's amplitude.
     pub follow_velocity_time_s: f64,
+    /// The averaged velocity is read only while the joint's averaged speed is below this
+    /// (m/s; infinite: always): a moving joint's bound is its own displacement at once.
+    pub follow_velocity_below_m_per_s: f64,
     /// Whether a joint outside the refined 16 (head, hands, feet, tips, thumbs) takes up its
     /// parent's correction under the same bound (on: a still foot stays still while the
     /// ankle's correction changes; off: it hangs rigidly from its parent).
@@ -88,6 +91,7 @@ impl Default for GuardConfig {
             correction_follow: 1.0,
             correction_drift_m_per_s: 0.002,
             follow_velocity_time_s: 0.0,
+            follow_velocity_below_m_per_s: f64::INFINITY,
             bound_extremities: true,
             still_from_mean_velocity: false,
             bone_window_frames: 300,
@@ -162,6 +166,13 @@ impl GuardConfig {
                 "follow_velocity_time_s",
                 self.follow_velocity_time_s,
                 "must be finite and >= 0",
+            );
+        }
+        if self.follow_velocity_below_m_per_s.is_nan() || self.follow_velocity_below_m_per_s < 0.0 {
+            return bad(
+                "follow_velocity_below_m_per_s",
+                self.follow_velocity_below_m_per_s,
+                "must be >= 0 (infinite: always)",
             );
         }
         if !(self.correction_drift_m_per_s.is_finite() && self.correction_drift_m_per_s >= 0.0) {

@@ -145,6 +145,7 @@ impl JointGate {
         gain: f64,
         velocity_gain: f64,
         mean_velocity: bool,
+        averaged_below: f64,
     ) -> f64 {
         let v = self.prev_safe.map_or(Vec3::ZERO, |p| (s - p) * (1.0 / dt));
         self.prev_safe = Some(s);
@@ -155,7 +156,11 @@ impl JointGate {
             self.speed + gain * (v.norm() - self.speed)
         };
         self.velocity = self.velocity + (v - self.velocity) * velocity_gain;
-        self.velocity.norm()
+        if self.speed < averaged_below {
+            self.velocity.norm()
+        } else {
+            v.norm()
+        }
     }
 }
 
@@ -325,6 +330,7 @@ impl Refiner for Guarded {
                 gain,
                 velocity_gain,
                 self.cfg.still_from_mean_velocity,
+                self.cfg.follow_velocity_below_m_per_s,
             );
             let target = (l - s) * w;
             // The time constant falls continuously from `still_time_s` at rest to 0 at
@@ -361,6 +367,7 @@ impl Refiner for Guarded {
                 gain,
                 velocity_gain,
                 self.cfg.still_from_mean_velocity,
+                self.cfg.follow_velocity_below_m_per_s,
             );
             out.positions[i] = match j.parent() {
                 Some(p) if out.state(p).has_position() => {
