@@ -30,8 +30,8 @@ pub enum SimulateCommand {
     Calibrate(CalibrateArgs),
     /// Compare simulated and real Kinect on the test subjects, statistic by statistic.
     Check(CheckArgs),
-    /// Fit the simulator's white jitter per joint on raw recordings without ground truth,
-    /// from their still joints.
+    /// Fit the simulator's white jitter and rest drift rate per joint on raw recordings
+    /// without ground truth, from their still joints.
     CalibrateRaw(CalibrateRawArgs),
     /// Train on simulated pairs only, evaluate on the real test subjects' Kinect.
     Transfer(TransferArgs),
@@ -150,7 +150,7 @@ pub struct CalibrateRawArgs {
     #[arg(long = "recording", required = true)]
     pub recordings: Vec<PathBuf>,
     /// The parameters to start from (default: the built-in calibration); all but the jitter
-    /// are kept.
+    /// and the rest drift rate are kept.
     #[arg(long)]
     pub params: Option<PathBuf>,
     /// A paired dataset: its test subjects' mocap is also simulated with the base and the

@@ -37,7 +37,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "still vel .3",
             GuardConfig {
                 follow_velocity_time_s: 0.3,
-                follow_velocity_below_m_per_s: 0.15,
+                follow_velocity_below_m_per_s: Some(0.15),
                 ..d()
             },
         ),
@@ -45,7 +45,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "still vel .6",
             GuardConfig {
                 follow_velocity_time_s: 0.6,
-                follow_velocity_below_m_per_s: 0.15,
+                follow_velocity_below_m_per_s: Some(0.15),
                 ..d()
             },
         ),
@@ -53,7 +53,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "still vel .6 <.08",
             GuardConfig {
                 follow_velocity_time_s: 0.6,
-                follow_velocity_below_m_per_s: 0.08,
+                follow_velocity_below_m_per_s: Some(0.08),
                 ..d()
             },
         ),
@@ -61,7 +61,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "v0.2<0.1",
             GuardConfig {
                 follow_velocity_time_s: 0.2,
-                follow_velocity_below_m_per_s: 0.1,
+                follow_velocity_below_m_per_s: Some(0.1),
                 ..d()
             },
         ),
@@ -69,7 +69,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "v0.3<0.1",
             GuardConfig {
                 follow_velocity_time_s: 0.3,
-                follow_velocity_below_m_per_s: 0.1,
+                follow_velocity_below_m_per_s: Some(0.1),
                 ..d()
             },
         ),
@@ -77,7 +77,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "v0.2<0.15",
             GuardConfig {
                 follow_velocity_time_s: 0.2,
-                follow_velocity_below_m_per_s: 0.15,
+                follow_velocity_below_m_per_s: Some(0.15),
                 ..d()
             },
         ),
@@ -85,7 +85,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "v0.3<0.12",
             GuardConfig {
                 follow_velocity_time_s: 0.3,
-                follow_velocity_below_m_per_s: 0.12,
+                follow_velocity_below_m_per_s: Some(0.12),
                 ..d()
             },
         ),
@@ -93,7 +93,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "v.3<.1 r1.3",
             GuardConfig {
                 follow_velocity_time_s: 0.3,
-                follow_velocity_below_m_per_s: 0.1,
+                follow_velocity_below_m_per_s: Some(0.1),
                 jerk_ratio_max: 1.3,
                 ..d()
             },
@@ -102,7 +102,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "v.3<.1 r1.2",
             GuardConfig {
                 follow_velocity_time_s: 0.3,
-                follow_velocity_below_m_per_s: 0.1,
+                follow_velocity_below_m_per_s: Some(0.1),
                 jerk_ratio_max: 1.2,
                 ..d()
             },
@@ -111,7 +111,7 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             "v.4<.1",
             GuardConfig {
                 follow_velocity_time_s: 0.4,
-                follow_velocity_below_m_per_s: 0.1,
+                follow_velocity_below_m_per_s: Some(0.1),
 
                 ..d()
             },

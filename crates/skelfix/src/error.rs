@@ -56,7 +56,7 @@ pub enum Error {
     NeedsDataset { method: String },
     /// A method that looks ahead was asked for one frame at once (a per-frame `step`, a live
     /// stream of a whole-recording method).
-    #[error("method {method} looks ahead ({lag}): it refines recordings (refine, eval) or streams with that latency, not one frame at a time")]
+    #[error("method {method} looks ahead ({lag}): it refines whole recordings (refine, eval, report), not one frame at a time (stream runs causal methods only)")]
     NotCausal { method: String, lag: String },
     /// A model directory has no fusion data and no dataset was given to fit it on.
     #[error("{}: the model has no fusion data: give --dataset (the paired dataset it was trained on) once to fit it", model_dir.display())]

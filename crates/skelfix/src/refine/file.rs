@@ -9,8 +9,8 @@
 //! `flush`, holding its lag's frames; a whole-recording one holds the recording). Memory then
 //! stays at a few buffers however long the recording; the output is byte for byte what the whole-file path
 //! ([`super::refine_recording`] between [`crate::io::read`] and [`crate::io::write`]) writes,
-//! since both run the same `step` over the same frames from a reset state and format the frames
-//! with the same functions.
+//! since both drive the method the same way (`push` every frame from a reset state, then
+//! `flush`) and format the frames with the same functions.
 //!
 //! Anything else (another format, a gzip or UTF-16 file, a `.trc` output, or an input whose
 //! median rate is off the working rate, which is resampled over the whole recording) takes the
@@ -19,6 +19,7 @@
 use super::{off_working_rate, refine_recording, OutputTimes, Refiner};
 use crate::io::frames::{streamable, writes_streamed, FrameReader, FrameWriter};
 use crate::io::ReadOptions;
+use crate::skeleton::Frame;
 use crate::Result;
 use std::path::Path;
 
@@ -58,23 +59,43 @@ pub fn refine_file(
             let mut reader = FrameReader::open(input, format)?;
             let mut writer = FrameWriter::create(output, scan.joints())?;
             r.reset();
-            let (mut ready, mut written) = (Vec::new(), 0);
-            while let Some(f) = reader.next_frame()? {
-                r.push(&f, &mut ready)?;
+            // The times of the frames read and not yet given back (as many as the method's
+            // lag holds): each frame must come back once, in order, at its own time.
+            let name = r.name().to_string();
+            let mut pending = std::collections::VecDeque::new();
+            let (mut ready, mut written) = (Vec::new(), 0usize);
+            let mut emit = |ready: &mut Vec<Frame>,
+                            pending: &mut std::collections::VecDeque<f64>|
+             -> Result<()> {
                 for g in ready.drain(..) {
+                    match pending.pop_front() {
+                        Some(t) if f64::to_bits(t) == g.time.to_bits() => {}
+                        want => {
+                            return Err(crate::Error::Data(format!(
+                                "{}: {} gave frame {written} back at {} s, expected {}",
+                                input.display(),
+                                name,
+                                g.time,
+                                want.map_or("no frame".to_string(), |t| format!("{t} s"))
+                            )))
+                        }
+                    }
                     writer.write(&g)?;
                     written += 1;
                 }
+                Ok(())
+            };
+            while let Some(f) = reader.next_frame()? {
+                pending.push_back(f.time);
+                r.push(&f, &mut ready)?;
+                emit(&mut ready, &mut pending)?;
             }
             r.flush(&mut ready)?;
-            for g in ready.drain(..) {
-                writer.write(&g)?;
-                written += 1;
-            }
-            if written != reader.frames() {
+            emit(&mut ready, &mut pending)?;
+            if !pending.is_empty() {
                 return Err(crate::Error::Data(format!(
-                    "{}: gave back {written} frames for {}",
-                    r.name(),
+                    "{}: {name} gave back {written} frames for {}",
+                    input.display(),
                     reader.frames()
                 )));
             }

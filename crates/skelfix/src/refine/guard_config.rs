@@ -50,8 +50,8 @@ pub struct GuardConfig {
     /// otherwise let its correction wander by the jitter's amplitude.
     pub follow_velocity_time_s: f64,
     /// The averaged velocity is read only while the joint's averaged speed is below this
-    /// (m/s; infinite: always): a moving joint's bound is its own displacement at once.
-    pub follow_velocity_below_m_per_s: f64,
+    /// (m/s; `None`: always): a moving joint's bound is its own displacement at once.
+    pub follow_velocity_below_m_per_s: Option<f64>,
     /// Whether a joint outside the refined 16 (head, hands, feet, tips, thumbs) takes up its
     /// parent's correction under the same bound (on: a still foot stays still while the
     /// ankle's correction changes; off: it hangs rigidly from its parent).
@@ -91,7 +91,7 @@ impl Default for GuardConfig {
             correction_follow: 1.0,
             correction_drift_m_per_s: 0.002,
             follow_velocity_time_s: 0.0,
-            follow_velocity_below_m_per_s: f64::INFINITY,
+            follow_velocity_below_m_per_s: None,
             bound_extremities: true,
             still_from_mean_velocity: false,
             bone_window_frames: 300,
@@ -168,12 +168,10 @@ impl GuardConfig {
                 "must be finite and >= 0",
             );
         }
-        if self.follow_velocity_below_m_per_s.is_nan() || self.follow_velocity_below_m_per_s < 0.0 {
-            return bad(
-                "follow_velocity_below_m_per_s",
-                self.follow_velocity_below_m_per_s,
-                "must be >= 0 (infinite: always)",
-            );
+        if let Some(v) = self.follow_velocity_below_m_per_s {
+            if v.is_nan() || v < 0.0 {
+                return bad("follow_velocity_below_m_per_s", v, "must be >= 0");
+            }
         }
         if !(self.correction_drift_m_per_s.is_finite() && self.correction_drift_m_per_s >= 0.0) {
             return bad(
@@ -189,5 +187,33 @@ impl GuardConfig {
             return bad("bone_window_frames", 0.0, "must be at least 1");
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The settings survive JSON (as a model directory or an evaluation would store them), and
+    /// a bad value is refused naming its field.
+    #[test]
+    fn settings_round_trip_and_bad_values_are_named() {
+        let cfg = GuardConfig {
+            follow_velocity_time_s: 0.3,
+            follow_velocity_below_m_per_s: Some(0.1),
+            ..Default::default()
+        };
+        for c in [GuardConfig::default(), cfg] {
+            let json = serde_json::to_string(&c).unwrap();
+            let back: GuardConfig = serde_json::from_str(&json).unwrap();
+            assert_eq!(back, c, "{json}");
+            back.check().unwrap();
+        }
+        let bad = GuardConfig {
+            follow_velocity_below_m_per_s: Some(-1.0),
+            ..Default::default()
+        };
+        let e = bad.check().unwrap_err().to_string();
+        assert!(e.contains("follow_velocity_below_m_per_s"), "{e}");
     }
 }

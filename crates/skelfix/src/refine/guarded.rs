@@ -49,9 +49,10 @@
 
 use crate::refine::drnn::Model;
 use crate::refine::guard_bones::BoneLengths;
+use crate::refine::guard_gate::JointGate;
 use crate::refine::Refiner;
 use crate::skeleton::{Frame, JointId, N_JOINTS, PAPER_JOINTS};
-use crate::{Result, Vec3};
+use crate::Result;
 
 pub use super::guard_config::{BonePass, GuardConfig, JerkReference};
 
@@ -69,99 +70,6 @@ fn topological_order() -> [JointId; N_JOINTS] {
     let mut order = JointId::ALL;
     order.sort_by_key(|j| (depth(*j), j.index()));
     order
-}
-
-/// The last four values of a joint's trajectory, for the third difference.
-#[derive(Clone, Copy, Default)]
-struct History {
-    x: [Vec3; 4],
-    n: usize,
-}
-
-impl History {
-    fn push(&mut self, p: Vec3) -> Option<f64> {
-        self.x = [self.x[1], self.x[2], self.x[3], p];
-        self.n = (self.n + 1).min(4);
-        (self.n == 4).then(|| {
-            let [a, b, c, d] = self.x;
-            (d - c * 3.0 + b * 3.0 - a).norm()
-        })
-    }
-}
-
-#[derive(Clone, Copy)]
-struct JointGate {
-    learned: History,
-    safe: History,
-    energy_learned: f64,
-    energy_safe: f64,
-    confidence: f64,
-    size_confidence: f64,
-    /// The blended correction `w (L - S)` as applied (m), the safe output a frame ago, and the
-    /// safe output's averaged speed (m/s).
-    correction: Option<Vec3>,
-    prev_safe: Option<Vec3>,
-    speed: f64,
-    /// The safe output's velocity averaged over `follow_velocity_time_s` (m/s).
-    velocity: Vec3,
-    /// The safe output's velocity averaged over `gate_time_s` (m/s).
-    mean_velocity: Vec3,
-    mobility: f64,
-    /// Whether the energies and the confidence have their first value yet.
-    started: bool,
-}
-
-impl Default for JointGate {
-    fn default() -> Self {
-        JointGate {
-            learned: History::default(),
-            safe: History::default(),
-            energy_learned: 0.0,
-            energy_safe: 0.0,
-            confidence: 1.0,
-            size_confidence: 1.0,
-            correction: None,
-            prev_safe: None,
-            speed: 0.0,
-            velocity: Vec3::ZERO,
-            mean_velocity: Vec3::ZERO,
-            mobility: 0.0,
-            started: false,
-        }
-    }
-}
-
-impl JointGate {
-    /// Takes the safe output `s` of this step (`dt` s after the last, `gain` the averages'
-    /// step): updates the averaged speed and returns this step's speed (m/s; 0 on the first).
-    /// `velocity_gain` is the step of the averaged velocity vector the follow bound reads (1:
-    /// none); the speed returned is that average's norm. `mean_velocity` chooses the averaged
-    /// speed the stillness test reads: the norm of the averaged velocity (jitter cancels) or
-    /// the average of the speeds (a noisy still joint looks like a moving one).
-    fn track_speed(
-        &mut self,
-        s: Vec3,
-        dt: f64,
-        gain: f64,
-        velocity_gain: f64,
-        mean_velocity: bool,
-        averaged_below: f64,
-    ) -> f64 {
-        let v = self.prev_safe.map_or(Vec3::ZERO, |p| (s - p) * (1.0 / dt));
-        self.prev_safe = Some(s);
-        self.mean_velocity = self.mean_velocity + (v - self.mean_velocity) * gain;
-        self.speed = if mean_velocity {
-            self.mean_velocity.norm()
-        } else {
-            self.speed + gain * (v.norm() - self.speed)
-        };
-        self.velocity = self.velocity + (v - self.velocity) * velocity_gain;
-        if self.speed < averaged_below {
-            self.velocity.norm()
-        } else {
-            v.norm()
-        }
-    }
 }
 
 /// The learned tracker behind the guard.
@@ -330,7 +238,9 @@ impl Refiner for Guarded {
                 gain,
                 velocity_gain,
                 self.cfg.still_from_mean_velocity,
-                self.cfg.follow_velocity_below_m_per_s,
+                self.cfg
+                    .follow_velocity_below_m_per_s
+                    .unwrap_or(f64::INFINITY),
             );
             let target = (l - s) * w;
             // The time constant falls continuously from `still_time_s` at rest to 0 at
@@ -367,7 +277,9 @@ impl Refiner for Guarded {
                 gain,
                 velocity_gain,
                 self.cfg.still_from_mean_velocity,
-                self.cfg.follow_velocity_below_m_per_s,
+                self.cfg
+                    .follow_velocity_below_m_per_s
+                    .unwrap_or(f64::INFINITY),
             );
             out.positions[i] = match j.parent() {
                 Some(p) if out.state(p).has_position() => {
@@ -443,6 +355,7 @@ pub fn pdrnn_guarded(model: &Model) -> Result<Box<dyn Refiner>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Vec3;
     use crate::refine::baselines::tests::noisy_sequence;
     use crate::refine::methods::{self, BuildInputs};
     use crate::skeleton::TrackingState;
@@ -599,8 +512,9 @@ mod tests {
     }
 
     /// A still foot under a moving ankle whose correction sways: with `bound_extremities` the
-    /// foot takes up the ankle's correction only as fast as it moves itself (not at all),
-    /// hanging rigidly from the ankle it would sway by the ankle's motion and correction.
+    /// foot takes up the ankle's correction only as fast as it moves itself (not at all);
+    /// hanging rigidly from the ankle (`S_foot + c_ankle`) it sways by the ankle's changing
+    /// correction.
     #[test]
     fn a_still_foot_is_not_moved_by_its_ankles_correction() {
         let foot_range = |bound_extremities: bool| {

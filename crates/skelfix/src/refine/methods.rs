@@ -278,6 +278,9 @@ pub static METHODS: &[Method] = &[
     Method { id: "moving-average-tuned", family: T, summary: "moving average, tuned on the validation split", paper: None, figures: &[], build: Build::Tuned(params!(savgol::MOVING_AVERAGE_FAMILY, baselines::MovingAverageParams::default())), lag: C },
 ];
 
+/// The longest look-ahead a fixed-lag method may be given (frames).
+pub const MAX_LAG_FRAMES: usize = 900;
+
 /// The method `refine` runs when none is named.
 pub const DEFAULT_METHOD: &str = "kf-guarded";
 
@@ -354,6 +357,15 @@ impl Method {
     pub fn build_at_lag(&self, inputs: BuildInputs<'_>, lag: Option<usize>) -> Result<Built> {
         let lag = match lag {
             None => self.lag,
+            // A fixed-lag smoother runs L backward steps a frame: bounded, so a mistyped lag
+            // cannot make a long recording's refinement quadratic.
+            Some(l) if self.lag_adjustable() && l > MAX_LAG_FRAMES => {
+                return Err(Error::config(
+                    "lag",
+                    l,
+                    format!("at most {MAX_LAG_FRAMES} frames (30 s at the working rate)"),
+                ))
+            }
             Some(l) if self.lag_adjustable() => Lag::Frames(l),
             Some(l) => {
                 return Err(Error::config(

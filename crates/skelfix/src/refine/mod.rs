@@ -11,6 +11,7 @@ pub mod file;
 pub mod fusion;
 pub mod guard_bones;
 pub mod guard_config;
+mod guard_gate;
 pub mod guarded;
 pub mod methods;
 pub mod offline;
@@ -78,8 +79,9 @@ pub trait Refiner: Send {
         Ok(())
     }
     /// Appends every frame still held back (the end of the recording, or before a reset) and
-    /// starts afresh.
+    /// starts afresh (the default, for a causal method, holds nothing back and resets).
     fn flush(&mut self, _out: &mut Vec<Frame>) -> Result<()> {
+        self.reset();
         Ok(())
     }
 }
@@ -118,13 +120,21 @@ pub(crate) fn check_frames_returned(name: &str, input: &[Frame], output: &[Frame
         });
     match bad {
         None => Ok(()),
+        Some(frame) if input.len() != output.len() => Err(crate::Error::Sequence {
+            frame,
+            joint: None,
+            message: format!(
+                "{name} gave {} frames back for {} (every input frame must come back once)",
+                output.len(),
+                input.len()
+            ),
+        }),
         Some(frame) => Err(crate::Error::Sequence {
             frame,
             joint: None,
             message: format!(
-                "{name} gave {} frames back for {} (frame times must match the input's)",
-                output.len(),
-                input.len()
+                "{name} gave frame {frame} back at {} s for its input time {} s",
+                output[frame].time, input[frame].time
             ),
         }),
     }

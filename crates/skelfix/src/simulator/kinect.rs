@@ -68,9 +68,11 @@ pub struct SimConfig {
     /// joint (1 = as fast at rest as in motion, the UI-PRMD calibration, which sees moving
     /// subjects). The drift is an error of the pose: a pose that does not change keeps it, so
     /// the AR steps are taken in "pose time" `m = r + (1 - r) min(1, speed / rest_speed)` (an
-    /// AR(1) step of `m` frames: `a += m (ρ - 1) a + sqrt(m) sqrt(1 - ρ²) g`, which keeps the
-    /// stationary variance within 5% for any `m`). Fitted on raw recordings' still joints by
-    /// `skelfix simulate calibrate-raw`.
+    /// AR(1) step of `m` frames: `a += m (ρ - 1) a + sqrt(m) sqrt(1 - ρ²) g`, whose stationary
+    /// variance is `(1 + ρ) / (2 - m (1 - ρ))` of the full-rate one: 0.95 as m -> 0 at the
+    /// calibrated ρ = 0.896). At rest the slow AR also passes the low-pass unattenuated, so a
+    /// resting joint's drift is up to 1.2 times `drift_m` (the stationary deviation in motion).
+    /// Fitted on raw recordings' still joints by `skelfix simulate calibrate-raw`.
     pub rest_drift_rate: Vec<f64>,
     /// The joint speed (m/s, of the truth) from which the drift runs at its full rate.
     pub rest_speed_m_per_s: f64,

@@ -18,7 +18,9 @@
 //! ([`SimConfig::rest_drift_rate`]: the calibrated drift, fitted on UI-PRMD's moving subjects,
 //! is an error of the pose, and on a still body at its full rate it moves joints by 5-6 mm RMS
 //! within half a second). The simulator is run on a still body (the recording's own per-joint
-//! median pose, so depth and pose match, sampled on the recording's clock) and both are found by
+//! median pose, so depth and pose match, simulated at 30 Hz and kept every round(30 dt) frames, dt
+//! the recording's median interval: the recording's clock for 30, 15 or 16.7 Hz with dropped
+//! frames, only approximately for other rates) and both are found by
 //! a fixed point: σ scaled by `sqrt(J_raw / J_sim)`, r by `(V_raw / V_sim)²`, the same seed
 //! every round; the 1 cm rule truncates noisy windows alike in the recording and the simulation.
 //! A joint with fewer than [`MIN_WINDOWS`] still windows takes the median of the fitted joints.
@@ -230,8 +232,8 @@ fn mean_bone_cv(seqs: &[&Sequence]) -> f64 {
     cvs.iter().sum::<f64>() / cvs.len().max(1) as f64
 }
 
-/// Fits `base`'s white jitter per joint on raw recordings (see the module doc); every other
-/// parameter stays `base`'s.
+/// Fits `base`'s white jitter and rest drift rate per joint on raw recordings (see the module
+/// doc); every other parameter stays `base`'s.
 pub fn fit_raw_jitter(
     recordings: &[&Sequence],
     base: &SimConfig,

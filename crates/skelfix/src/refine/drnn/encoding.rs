@@ -18,7 +18,7 @@
 //!   re-expressed, linearly.
 //! - `body_correction`: `correction` with every 3-vector in and out (the root's motion, each
 //!   bone, each correction) turned about the camera's vertical into the body's heading frame:
-//!   the hips' left-to-right line (shoulders without hips) projected on the floor plane,
+//!   the hips' left-to-right line (shoulders without hips) projected on the camera's horizontal (x-z) plane,
 //!   averaged over frames (gain [`HEADING_GAIN`] a frame, so the hips' jitter does not rotate
 //!   the input), becomes +x. The networks then see one facing whatever way the person turns,
 //!   instead of learning every facing from the training subjects' own.

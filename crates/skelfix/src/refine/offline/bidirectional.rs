@@ -1,4 +1,4 @@
-//! A causal method run both ways over the recording: forward as usual, and over the recording
+//! A method run both ways over the recording (causal, or one that looks ahead): forward as usual, and over the recording
 //! played backward (frame times mirrored so they still increase), the two estimates averaged
 //! joint by joint. A causal estimator lags the motion; played backward it leads it by as
 //! much, so the average cancels that lag where a forward-only smoother keeps the network's.

@@ -76,9 +76,21 @@ pub fn has_sample(f: &Frame, j: usize) -> bool {
     f.states[j] != TrackingState::NotTracked && f.positions[j] != Vec3::ZERO
 }
 
+/// A run also ends where the time step exceeds this many median frame intervals (dropped
+/// frames): a filter of samples takes them as evenly spaced.
+pub const MAX_GAP_INTERVALS: f64 = 1.5;
+
 /// Calls `filter` on each coordinate (x, y, z) of each joint's uninterrupted runs of samples
-/// at least `min_run` frames long, and writes the result back; other samples are untouched.
+/// at least `min_run` frames long, and writes the result back; other samples are untouched. A
+/// run is broken by a missing sample and by a time step longer than [`MAX_GAP_INTERVALS`]
+/// median intervals.
 pub fn for_each_run(frames: &mut [Frame], min_run: usize, filter: &mut dyn FnMut(&mut [f64])) {
+    let mut steps: Vec<f64> = frames.windows(2).map(|w| w[1].time - w[0].time).collect();
+    let max_step =
+        crate::math::median(&mut steps).map_or(f64::INFINITY, |dt| MAX_GAP_INTERVALS * dt);
+    // Whether frame t continues the run of frame t - 1 in time.
+    let continues =
+        |frames: &[Frame], t: usize| t == 0 || frames[t].time - frames[t - 1].time <= max_step;
     let mut series = Vec::new();
     for j in 0..N_JOINTS {
         let mut t = 0;
@@ -88,7 +100,8 @@ pub fn for_each_run(frames: &mut [Frame], min_run: usize, filter: &mut dyn FnMut
                 continue;
             }
             let start = t;
-            while t < frames.len() && has_sample(&frames[t], j) {
+            t += 1;
+            while t < frames.len() && has_sample(&frames[t], j) && continues(frames, t) {
                 t += 1;
             }
             if t - start < min_run.max(1) {

@@ -181,3 +181,24 @@ fn smoothers_reduce_jitter() {
         assert!(rms_step(&out) < 0.6 * rms_step(&input), "{}", m.id);
     }
 }
+
+/// Dropped frames break a run: a filter takes its samples as evenly spaced, so the samples
+/// either side of a gap are filtered apart.
+#[test]
+fn a_gap_in_time_breaks_a_run() {
+    use crate::skeleton::{Frame, JointId, TrackingState};
+    let mut frames = Vec::new();
+    for i in 0..40 {
+        let gap = if i >= 20 { 0.5 } else { 0.0 };
+        let mut f = Frame::at(i as f64 / 30.0 + gap);
+        f.set(
+            JointId::SpineBase,
+            crate::Vec3::new(1.0, 1.0, 2.0),
+            TrackingState::Tracked,
+        );
+        frames.push(f);
+    }
+    let mut lengths = Vec::new();
+    super::for_each_run(&mut frames, 1, &mut |s| lengths.push(s.len()));
+    assert_eq!(lengths, vec![20; 6], "two runs of 20, three axes each");
+}
