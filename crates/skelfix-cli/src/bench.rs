@@ -14,7 +14,7 @@ use skelfix::refine::Refiner;
 use skelfix::rng::Rng;
 use skelfix::skeleton::{Frame, TrackingState, PAPER_JOINTS};
 use skelfix::stream::{StreamConfig, StreamRefiner};
-use skelfix::training::drnn::{pdrnn_series, vdrnn_series};
+use skelfix::training::drnn::{pdrnn_series, vdrnn_series, Preset, TrainConfig};
 use skelfix::training::objective::Objective;
 use skelfix::training::windows::{Normalizer, SeriesPair, WindowSet};
 
@@ -39,6 +39,73 @@ pub struct BenchArgs {
     /// Skip the training-throughput part.
     #[arg(long)]
     pub latency_only: bool,
+    /// A Python with torch (e.g. a venv's bin/python): runs the PyTorch twin on as many
+    /// windows as the pDRNN table, at 1 and 2 threads, and prints the ratio to skelfix.
+    #[arg(long)]
+    pub peer: Option<PathBuf>,
+    /// The PyTorch twin of the pDRNN gradient.
+    #[arg(long, default_value = "../shared/peer/pdrnn_twin.py")]
+    pub peer_script: PathBuf,
+}
+
+/// Peak FMA throughput of `threads` threads running at once (FLOP/s).
+fn peak_flops(threads: usize) -> f64 {
+    use skelfix::refine::drnn::gemm::peak_flops_one_core;
+    std::thread::scope(|s| {
+        let h: Vec<_> = (0..threads)
+            .map(|_| s.spawn(|| peak_flops_one_core(0.5)))
+            .collect();
+        h.into_iter().map(|h| h.join().unwrap_or(0.0)).sum()
+    })
+}
+
+/// The twin's full-batch gradient at 1 and 2 threads beside skelfix's (`ours`: us per window
+/// at 1 and 2 threads).
+fn peer(
+    python: &std::path::Path,
+    script: &std::path::Path,
+    windows: usize,
+    ours: [f64; 2],
+) -> Result<()> {
+    println!(
+        "\nPyTorch twin ({}), pDRNN gradient over {windows} windows of 7 (random data, same shape)",
+        script.display()
+    );
+    println!("| threads | torch | twin s / gradient | twin us / window | skelfix us / window | twin / skelfix |");
+    println!("|---|---|---|---|---|---|");
+    for (ti, threads) in [1usize, 2].into_iter().enumerate() {
+        let out = std::process::Command::new(python)
+            .arg(script)
+            .args(["--json", "--T", "7", "--knn-n", "1000"])
+            .args([
+                "--frames",
+                &windows.to_string(),
+                "--threads",
+                &threads.to_string(),
+            ])
+            .output()
+            .with_context(|| format!("running {} {}", python.display(), script.display()))?;
+        anyhow::ensure!(
+            out.status.success(),
+            "the twin failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        let line = text.lines().last().unwrap_or_default();
+        let v: serde_json::Value = serde_json::from_str(line)
+            .with_context(|| format!("the twin printed {line:?}, not its JSON line"))?;
+        let grad_s = v["grad_s"]
+            .as_f64()
+            .context("the twin's JSON has no grad_s")?;
+        let us = grad_s * 1e6 / windows.max(1) as f64;
+        println!(
+            "| {threads} | {} | {grad_s:.3} | {us:.1} | {:.1} | {:.2}x |",
+            v["torch"].as_str().unwrap_or("?"),
+            ours[ti],
+            us / ours[ti]
+        );
+    }
+    Ok(())
 }
 
 fn random_net(window: usize, seed: u64) -> Result<TrainedNet> {
@@ -209,9 +276,15 @@ pub fn run(a: BenchArgs) -> Result<()> {
             (p, v, "random windows over 40000 frames".into())
         }
     };
-    println!("\ntraining throughput ({source}; full-batch gradient, loss and BPTT)");
-    println!("| network | windows | threads | s / gradient | window-steps / s |");
-    println!("|---|---|---|---|---|");
+    println!(
+        "\ntraining throughput ({source}; full-batch gradient, loss and BPTT; {} kernel)",
+        skelfix::refine::drnn::gemm::kernel_name()
+    );
+    println!("| network | windows | threads | s / gradient | window-steps / s | us / window | GFLOP/s | % of peak |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let peaks: Vec<f64> = [1usize, 2].iter().map(|&t| peak_flops(t)).collect();
+    let mut pdrnn_us = [f64::NAN; 2];
+    let mut pdrnn_windows = 0;
     for (name, net, series) in [("pdrnn", &pnet, &ptrain), ("vdrnn", &vnet, &vtrain)] {
         let layout = net.layout()?;
         let in_norm = Normalizer::fit(
@@ -229,26 +302,44 @@ pub fn run(a: BenchArgs) -> Result<()> {
         let set = WindowSet::build(series, net.window, &in_norm, &out_norm);
         let w = out_norm.sse_weights();
         let mut g = vec![0.0f32; layout.n_params];
-        for threads in [1usize, 2] {
-            let obj = Objective {
-                layout: &layout,
-                set: &set,
-                weights: &w,
+        for (ti, threads) in [1usize, 2].into_iter().enumerate() {
+            let obj = Objective::new(
+                &layout,
+                &set,
+                &w,
                 threads,
-                chunk: 1024,
-            };
+                TrainConfig::preset(Preset::Fast).chunk,
+            );
+            obj.value_and_grad(&net.params, &mut g, None)?; // warm-up: buffers grow once
             let t = Instant::now();
             for _ in 0..a.gradients.max(1) {
-                std::hint::black_box(obj.value_and_grad(&net.params, &mut g, None));
+                std::hint::black_box(obj.value_and_grad(&net.params, &mut g, None)?);
             }
             let s = t.elapsed().as_secs_f64() / a.gradients.max(1) as f64;
             let steps = (set.n_windows() * set.window) as f64;
+            let us = s * 1e6 / set.n_windows().max(1) as f64;
+            let flops = obj.gradient_flops().unwrap_or(f64::NAN) / s;
+            if name == "pdrnn" {
+                pdrnn_us[ti] = us;
+                pdrnn_windows = set.n_windows();
+            }
             println!(
-                "| {name} | {} | {threads} | {s:.2} | {:.0} |",
+                "| {name} | {} | {threads} | {s:.3} | {:.0} | {us:.1} | {:.0} | {:.0} |",
                 set.n_windows(),
-                steps / s
+                steps / s,
+                flops / 1e9,
+                100.0 * flops / peaks[ti]
             );
         }
+    }
+    println!(
+        "\npeak (measured, register FMAs on every thread at once): {:.0} GFLOP/s on 1 thread, {:.0} on 2; pdrnn 2 threads against 1: {:.2}x",
+        peaks[0] / 1e9,
+        peaks[1] / 1e9,
+        pdrnn_us[0] / pdrnn_us[1]
+    );
+    if let Some(python) = &a.peer {
+        peer(python, &a.peer_script, pdrnn_windows, pdrnn_us)?;
     }
     Ok(())
 }

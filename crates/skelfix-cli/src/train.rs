@@ -38,10 +38,11 @@ pub struct TrainArgs {
     /// Override the maximum L-BFGS iterations (or Adam epochs) of every network.
     #[arg(long)]
     pub iterations: Option<usize>,
-    /// Stop each network after this many seconds.
+    /// Also stop each network after this many seconds (makes the result depend on the
+    /// machine's speed; no preset sets it).
     #[arg(long)]
     pub max_seconds: Option<f64>,
-    /// Gradient threads (0 = all cores; default: the preset's, all cores except for `shipped`).
+    /// Gradient threads (0 = all cores, the default); the weights do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Seed of the initialisation (and minibatch order).

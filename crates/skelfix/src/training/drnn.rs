@@ -30,6 +30,7 @@ use crate::skeleton::relative::to_absolute_vector;
 use crate::skeleton::{PAPER_JOINTS, POSE_DIM};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
 use std::time::Instant;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -122,18 +123,23 @@ pub fn augment<'a>(
     out
 }
 
+/// L-BFGS iterations of the `paper` preset per network: pDRNN, then vDRNN and vDRNN+ each.
+pub const PAPER_P: usize = 200;
+pub const PAPER_V: usize = 60;
+
 /// A named training recipe.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Preset {
-    /// Full-batch L-BFGS, the paper's method (about an hour on 2 cores).
+    /// Full-batch L-BFGS, the paper's method, for a fixed number of iterations per network
+    /// (about 25 minutes on 2 cores).
     Paper,
     /// Minibatch Adam for a few epochs (minutes).
     Fast,
-    /// `fast` with the gradient split over exactly 2 threads whatever the machine, so the same
-    /// data and seeds give the same weights bit for bit: the recipe of the model shipped in
-    /// `crates/skelfix/models/default` (its MODEL_CARD.md gives the commands).
+    /// The recipe of the model shipped in `crates/skelfix/models/default` (its MODEL_CARD.md
+    /// gives the commands): `fast` under its own name. Every preset now gives the same weights
+    /// bit for bit on any thread count and machine, so it needs nothing else.
     Shipped,
 }
 
@@ -156,21 +162,19 @@ pub struct TrainConfig {
     pub vdrnnplus: NetTrainConfig,
     #[serde(default)]
     pub augment: AugmentConfig,
-    /// Worker threads for the gradient (0 = all cores).
+    /// Worker threads for the gradient (0 = all cores); speed only, never the result.
     pub threads: usize,
-    /// Windows per batch inside a thread.
+    /// Windows per chunk of the gradient (memory and summation order).
     pub chunk: usize,
 }
 
 impl TrainConfig {
     /// `paper`: 3 x 256 ReLU, recurrence at the middle layer, full-batch L-BFGS (the paper's
-    /// method), early stopping on validation, and a wall-clock budget per network (pDRNN 800 s,
-    /// vDRNN and vDRNN+ 1500 s each: about an hour on 2 cores). A vDRNN window is 20 frames
-    /// against the pDRNN's 7, so one L-BFGS iteration costs about 29 s against 11 s; with 450 s
-    /// the vDRNN stopped after 17 iterations at validation loss 0.396 (Adam's 3 epochs reach
-    /// 0.172) and the Kalman fusion it drives kept most of the jerk. The iterations reached are
-    /// in the model's training curves. `fast`: the same networks trained with minibatch
-    /// Adam for a few epochs (minutes, not the paper's method).
+    /// method), early stopping on validation, and a fixed iteration budget per network (pDRNN
+    /// PAPER_P, vDRNN and vDRNN+ PAPER_V each), never a wall-clock one: the same command gives
+    /// the same model on any machine, however fast or busy (`--max-seconds` remains an explicit
+    /// override). `fast`: the same networks trained with minibatch Adam for a few epochs
+    /// (minutes, not the paper's method). No preset depends on the thread count.
     pub fn preset(preset: Preset) -> TrainConfig {
         let name = preset.id();
         let net = NetworkConfig::default();
@@ -189,11 +193,10 @@ impl TrainConfig {
             })
         };
         let (p_opt, v_opt, validate_every, patience) = match preset {
-            Preset::Paper => (lbfgs(200), lbfgs(100), 5, 6),
+            Preset::Paper => (lbfgs(PAPER_P), lbfgs(PAPER_V), 5, 6),
             Preset::Fast | Preset::Shipped => (adam(6, 128), adam(3, 128), 1, 3),
         };
-        let budget = |s: f64| (preset == Preset::Paper).then_some(s);
-        let mk = |window, optimizer, seed, max_seconds| NetTrainConfig {
+        let mk = |window, optimizer, seed| NetTrainConfig {
             network: net.clone(),
             root_encoding: RootEncoding::Correction,
             window,
@@ -201,17 +204,19 @@ impl TrainConfig {
             seed,
             validate_every,
             patience,
-            max_seconds,
+            max_seconds: None,
         };
         TrainConfig {
             preset: name.to_string(),
-            pdrnn: mk(7, p_opt, 1, budget(800.0)),
-            vdrnn: mk(20, v_opt.clone(), 2, budget(1500.0)),
-            vdrnnplus: mk(20, v_opt, 3, budget(1500.0)),
+            pdrnn: mk(7, p_opt, 1),
+            vdrnn: mk(20, v_opt.clone(), 2),
+            vdrnnplus: mk(20, v_opt, 3),
             augment: AugmentConfig::default(),
-            // The loss is summed per thread's share: a fixed count makes it machine-independent.
-            threads: if preset == Preset::Shipped { 2 } else { 0 },
-            chunk: 1024,
+            // Speed only: the objective's split into parts depends on the window count alone.
+            threads: 0,
+            // 512 windows a chunk: measured fastest of 128-1024 on this 2-core machine (the
+            // activations of a chunk, ~3.7 MB a layer, stay near the 2 MB L2). Changes bits.
+            chunk: 512,
         }
     }
 }
@@ -311,20 +316,10 @@ pub fn train_net(
     }
     let weights = out_norm.sse_weights();
     let n_threads = crate::worker_threads(n_threads);
-    let obj = Objective {
-        layout: &layout,
-        set: &tset,
-        weights: &weights,
-        threads: n_threads,
-        chunk,
-    };
-    let vobj = Objective {
-        layout: &layout,
-        set: &vset,
-        weights: &weights,
-        threads: n_threads,
-        chunk,
-    };
+    let obj = Objective::new(&layout, &tset, &weights, n_threads, chunk);
+    let vobj = Objective::new(&layout, &vset, &weights, n_threads, chunk);
+    // The first error of a loss evaluation (a worker panic); the optimisers see NaN and stop.
+    let failure: RefCell<Option<Error>> = RefCell::new(None);
     let has_valid = vset.n_windows() > 0;
     let mut p = layout.init(cfg.seed);
     let start = Instant::now();
@@ -349,7 +344,13 @@ pub fn train_net(
     let mut record =
         |iteration: usize, evaluations: usize, train_loss: f64, x: &[f32], max_it: usize| -> bool {
             let due = iteration.is_multiple_of(cfg.validate_every.max(1)) || iteration == max_it;
-            let valid_loss = (has_valid && due).then(|| vobj.value(x));
+            let valid_loss = match (has_valid && due).then(|| vobj.value(x)) {
+                Some(Err(e)) => {
+                    *failure.borrow_mut() = Some(e);
+                    return false;
+                }
+                v => v.map(|v| v.unwrap_or(f64::NAN)),
+            };
             let seconds = start.elapsed().as_secs_f64();
             let mut go_on = true;
             if let Some(v) = valid_loss {
@@ -381,7 +382,15 @@ pub fn train_net(
         };
     match &cfg.optimizer {
         OptimizerConfig::Lbfgs(l) => {
-            let mut f = |x: &[f32], g: &mut [f32]| obj.value_and_grad(x, g, None);
+            let mut f = |x: &[f32], g: &mut [f32]| {
+                if failure.borrow().is_some() {
+                    return f64::NAN;
+                }
+                obj.value_and_grad(x, g, None).unwrap_or_else(|e| {
+                    *failure.borrow_mut() = Some(e);
+                    f64::NAN
+                })
+            };
             let max_it = l.max_iterations;
             let (s, _) = lbfgs::minimize(&mut f, &mut p, l, &mut |it| {
                 record(it.iteration, it.evaluations, it.value, it.x, max_it)
@@ -405,7 +414,7 @@ pub fn train_net(
                         + batches as f64 * a.batch_size as f64 / ids.len() as f64)
                         / a.epochs as f64;
                     let lr = a.learning_rate * 0.5 * (1.0 + (std::f64::consts::PI * frac).cos());
-                    sum += obj.value_and_grad(&p, &mut g, Some(batch));
+                    sum += obj.value_and_grad(&p, &mut g, Some(batch))?;
                     adam.step(&mut p, &g, a, lr.max(a.learning_rate * 0.02));
                     batches += 1;
                     evals += 1;
@@ -417,6 +426,9 @@ pub fn train_net(
             }
             stop = reason;
         }
+    }
+    if let Some(e) = failure.into_inner() {
+        return Err(e);
     }
     let params = if has_valid && best.0.is_finite() {
         best.1

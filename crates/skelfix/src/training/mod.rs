@@ -6,4 +6,5 @@ pub mod drnn;
 pub mod lbfgs;
 pub mod model_dir;
 pub mod objective;
+pub mod window_grad;
 pub mod windows;

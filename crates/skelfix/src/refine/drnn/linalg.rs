@@ -1,6 +1,8 @@
-//! Row-major f32 kernels: a safe wrapper over `matrixmultiply::sgemm` for the batched training
-//! passes, and a plain matrix-vector product for the per-frame path (m = 1 is where GEMM's
-//! packing overhead would dominate).
+//! Row-major f32 kernels: a wrapper over the packed product in `gemm.rs` for the batched
+//! training passes, and a plain matrix-vector product for the per-frame path (m = 1 is where
+//! GEMM's packing overhead would dominate).
+
+use super::gemm::{sgemm, View};
 
 /// `C (m x n) = op(A) (m x k) * op(B) (k x n) + beta * C`, all row-major. `a_t`: A is stored
 /// k x m and used transposed; likewise `b_t`.
@@ -20,39 +22,33 @@ pub fn gemm(
         a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
         "gemm: slice too short"
     );
-    if m == 0 || n == 0 {
-        return;
-    }
-    let (rsa, csa) = if a_t {
-        (1, m as isize)
+    let av = if a_t {
+        View {
+            data: a,
+            rs: 1,
+            cs: m,
+        }
     } else {
-        (k as isize, 1)
+        View {
+            data: a,
+            rs: k,
+            cs: 1,
+        }
     };
-    let (rsb, csb) = if b_t {
-        (1, k as isize)
+    let bv = if b_t {
+        View {
+            data: b,
+            rs: 1,
+            cs: k,
+        }
     } else {
-        (n as isize, 1)
+        View {
+            data: b,
+            rs: n,
+            cs: 1,
+        }
     };
-    // SAFETY: the assert above bounds every index the kernel touches: A has m*k elements,
-    // B k*n and C m*n, addressed through the strides computed for exactly those shapes.
-    unsafe {
-        matrixmultiply::sgemm(
-            m,
-            k,
-            n,
-            1.0,
-            a.as_ptr(),
-            rsa,
-            csa,
-            b.as_ptr(),
-            rsb,
-            csb,
-            beta,
-            c.as_mut_ptr(),
-            n as isize,
-            1,
-        );
-    }
+    sgemm(m, k, n, av, bv, beta, c, n);
 }
 
 /// `y += x * W` for one row vector `x` (len k) and W stored k x n row-major.

@@ -2,6 +2,7 @@
 //! models and their files, and the causal per-frame runner and refiners.
 
 pub mod encoding;
+pub mod gemm;
 pub mod linalg;
 mod lstm;
 pub mod model;

@@ -171,7 +171,8 @@ pub(super) trait HiddenLayers {
 }
 
 impl Layout {
-    pub(super) fn last_width(&self) -> usize {
+    /// Width of the top hidden layer (the output layer's input).
+    pub fn last_width(&self) -> usize {
         self.layers.last().map_or(0, |l| l.width)
     }
 
