@@ -26,8 +26,9 @@ pub struct TrainArgs {
     /// Output model directory.
     #[arg(long)]
     pub model: PathBuf,
-    /// The training recipe.
-    #[arg(long, value_enum, default_value_t = Preset::Paper)]
+    /// The training recipe (`fast` by default: on UI-PRMD as accurate as `paper` and better
+    /// for the Kalman fusion, in a fraction of the time; README, "The networks").
+    #[arg(long, value_enum, default_value_t = Preset::Fast)]
     pub preset: Preset,
     /// Train only one network (vdrnn reuses the pDRNN in --model, vdrnnplus both networks).
     #[arg(long, value_enum)]

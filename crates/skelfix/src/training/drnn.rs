@@ -123,9 +123,12 @@ pub fn augment<'a>(
     out
 }
 
-/// L-BFGS iterations of the `paper` preset per network: pDRNN, then vDRNN and vDRNN+ each.
-pub const PAPER_P: usize = 200;
-pub const PAPER_V: usize = 60;
+/// L-BFGS iterations of the `paper` preset's pDRNN. With [`PAPER_V`], chosen so the preset
+/// finishes within 30 minutes on 2 cores: measured 20 min 55 s on UI-PRMD (pDRNN about 5 s an
+/// iteration, the vDRNNs, on 20-frame windows, about 12 s) with the cores shared.
+pub const PAPER_P: usize = 120;
+/// L-BFGS iterations of the `paper` preset's vDRNN and vDRNN+ each.
+pub const PAPER_V: usize = 30;
 
 /// A named training recipe.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -133,7 +136,7 @@ pub const PAPER_V: usize = 60;
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Preset {
     /// Full-batch L-BFGS, the paper's method, for a fixed number of iterations per network
-    /// (about 25 minutes on 2 cores).
+    /// (21 minutes on UI-PRMD on 2 shared cores).
     Paper,
     /// Minibatch Adam for a few epochs (minutes).
     Fast,
@@ -170,8 +173,8 @@ pub struct TrainConfig {
 
 impl TrainConfig {
     /// `paper`: 3 x 256 ReLU, recurrence at the middle layer, full-batch L-BFGS (the paper's
-    /// method), early stopping on validation, and a fixed iteration budget per network (pDRNN
-    /// PAPER_P, vDRNN and vDRNN+ PAPER_V each), never a wall-clock one: the same command gives
+    /// method), early stopping on validation, and a fixed iteration budget per network
+    /// ([`PAPER_P`], [`PAPER_V`]), never a wall-clock one: the same command gives
     /// the same model on any machine, however fast or busy (`--max-seconds` remains an explicit
     /// override). `fast`: the same networks trained with minibatch Adam for a few epochs
     /// (minutes, not the paper's method). No preset depends on the thread count.
