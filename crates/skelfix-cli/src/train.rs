@@ -26,8 +26,9 @@ pub struct TrainArgs {
     /// Output model directory.
     #[arg(long)]
     pub model: PathBuf,
-    /// The training recipe.
-    #[arg(long, value_enum, default_value_t = Preset::Paper)]
+    /// The training recipe (`fast` by default: on UI-PRMD as accurate as `paper` and better
+    /// for the Kalman fusion, in a fraction of the time; README, "The networks").
+    #[arg(long, value_enum, default_value_t = Preset::Fast)]
     pub preset: Preset,
     /// Train only one network (vdrnn reuses the pDRNN in --model, vdrnnplus both networks).
     #[arg(long, value_enum)]
@@ -38,10 +39,11 @@ pub struct TrainArgs {
     /// Override the maximum L-BFGS iterations (or Adam epochs) of every network.
     #[arg(long)]
     pub iterations: Option<usize>,
-    /// Stop each network after this many seconds.
+    /// Also stop each network after this many seconds (makes the result depend on the
+    /// machine's speed; no preset sets it).
     #[arg(long)]
     pub max_seconds: Option<f64>,
-    /// Gradient threads (0 = all cores; default: the preset's, all cores except for `shipped`).
+    /// Gradient threads (0 = all cores, the default); the weights do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Seed of the initialisation (and minibatch order).
