@@ -7,6 +7,7 @@ use crate::progress::Progress;
 use anyhow::{Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, Split, UiPrmdConfig};
+use skelfix::experiment::lag_curve::LAG_CURVE_FRAMES;
 use skelfix::simulator::demo::{write_synthetic, SyntheticConfig};
 use skelfix::training::drnn::{OptimizerConfig, Preset, TrainConfig, Which};
 use skelfix::training::model_dir::train_into;
@@ -112,7 +113,10 @@ pub fn run(a: DemoArgs) -> Result<()> {
         Split::Test,
         None,
         4,
-        Some(cross),
+        crate::report::Sections {
+            cross: Some(cross),
+            lag_curve: LAG_CURVE_FRAMES.to_vec(),
+        },
     )?;
     println!(
         "demo finished in {:.0} s: {}",

@@ -6,6 +6,7 @@ use crate::progress::Progress;
 use anyhow::{Context, Result};
 use clap::Args;
 use skelfix::dataset::{self, PairedDataset, Split};
+use skelfix::experiment::lag_curve::LAG_CURVE_FRAMES;
 use skelfix::report::{self, ReportInputs, ReportProgress};
 use std::path::{Path, PathBuf};
 
@@ -35,12 +36,26 @@ pub struct ReportArgs {
     /// Leave the cross-domain section out.
     #[arg(long)]
     pub no_cross_domain: bool,
+    /// Lags (frames, increasing, comma-separated) of the latency-accuracy curve of the
+    /// fixed-lag methods.
+    #[arg(long, value_delimiter = ',', default_values_t = LAG_CURVE_FRAMES)]
+    pub lag_curve: Vec<usize>,
+    /// Leave the latency-accuracy curve out.
+    #[arg(long)]
+    pub no_lag_curve: bool,
 }
 
 /// What the report's cross-domain section runs on.
 pub struct CrossDomain {
     pub recordings: Vec<PathBuf>,
     pub sweep_reps: usize,
+}
+
+/// The report's optional sections: the cross-domain suite, and the lags of the
+/// latency-accuracy curve (empty: none).
+pub struct Sections {
+    pub cross: Option<CrossDomain>,
+    pub lag_curve: Vec<usize>,
 }
 
 /// The source revision this binary was built from (embedded by `build.rs`).
@@ -62,8 +77,9 @@ pub fn write_report(
     split: Split,
     methods: Option<Vec<String>>,
     skeleton_exercises: usize,
-    cross: Option<CrossDomain>,
+    sections: Sections,
 ) -> Result<()> {
+    let Sections { cross, lag_curve } = sections;
     let paths = cross.as_ref().map_or(&[][..], |c| &c.recordings[..]);
     let recordings = crate::eval::read_recordings(paths)?;
     let bar = Progress::new("report");
@@ -80,6 +96,7 @@ pub fn write_report(
             cross_domain: cross.is_some(),
             sweep_reps: cross.as_ref().map_or(0, |c| c.sweep_reps),
             recordings,
+            lag_curve_frames: lag_curve,
         },
         &mut |p| match p {
             ReportProgress::Notice(m) => eprintln!("{m}"),
@@ -109,9 +126,16 @@ pub fn run(a: ReportArgs) -> Result<()> {
         a.split,
         a.methods,
         a.skeleton_exercises,
-        (!a.no_cross_domain).then_some(CrossDomain {
-            recordings: a.recording,
-            sweep_reps: a.sweep_reps,
-        }),
+        Sections {
+            cross: (!a.no_cross_domain).then_some(CrossDomain {
+                recordings: a.recording,
+                sweep_reps: a.sweep_reps,
+            }),
+            lag_curve: if a.no_lag_curve {
+                Vec::new()
+            } else {
+                a.lag_curve
+            },
+        },
     )
 }

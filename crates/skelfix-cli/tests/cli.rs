@@ -370,9 +370,75 @@ fn quick_demo_writes_the_report() {
     for method in ["| sknnkf |", "| holt-gesture |", "| one-euro-tuned |"] {
         assert!(md.contains(method), "{method} missing from the report");
     }
-    for fig in ["ape", "aje", "pareto", "skeletons", "jerk_histogram_paper"] {
+    for fig in [
+        "ape",
+        "aje",
+        "pareto",
+        "skeletons",
+        "jerk_histogram_paper",
+        "lag_curve",
+    ] {
         let png = std::fs::read(dir.join(format!("report/figures/{fig}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG", "{fig}");
+    }
+    // The latency-accuracy curve: every fixed-lag method of the registry at every lag, a table
+    // row per lag, and at lag 0 each equals its causal filter evaluated in the main table.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report/report.json")).unwrap())
+            .unwrap();
+    let curve = &json["lag_curve"];
+    let lags = skelfix::experiment::lag_curve::LAG_CURVE_FRAMES;
+    assert_eq!(curve["lags"], serde_json::json!(lags));
+    let fixed: Vec<&str> = skelfix::refine::methods::fixed_lag()
+        .map(|m| m.id)
+        .collect();
+    let curved: Vec<&str> = curve["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(curved, fixed);
+    let row = |name: &str| {
+        json["methods"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["name"] == name)
+            .unwrap_or_else(|| panic!("{name} in the main table"))
+            .clone()
+    };
+    for (lagged, causal) in [("kf-lag", "kf"), ("rts-lag", "kalman-cv")] {
+        let m = curve["methods"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["method"] == lagged)
+            .unwrap();
+        let points = m["points"].as_array().unwrap();
+        assert_eq!(points.len(), lags.len(), "{lagged}");
+        let c = row(causal);
+        for key in ["ape_m", "aje_m_per_frame3"] {
+            assert_eq!(
+                points[0][key], c[key],
+                "{lagged} at lag 0 against {causal}: {key}"
+            );
+        }
+        // Looking ahead changes the output (otherwise lag 0 equal to it would prove nothing).
+        assert_ne!(
+            points[5]["aje_m_per_frame3"], c["aje_m_per_frame3"],
+            "{lagged}"
+        );
+    }
+    let section = &md[md
+        .find("## Latency against accuracy")
+        .expect("the curve's section")..];
+    for lag in lags {
+        let ms = (lag as f64 * 1000.0 / 30.0).round();
+        assert!(
+            section.contains(&format!("\n| {lag} | {ms} | ")),
+            "no row for lag {lag}"
+        );
     }
     // The worst clip's viewer, embedded in the HTML, draws raw, refined and mocap.
     let html = std::fs::read_to_string(dir.join("report/report.html")).unwrap();

@@ -1,6 +1,7 @@
 //! The experiment runner: every tracker over a split of a paired dataset, metric by metric,
 //! with per-exercise breakdowns and the frames where raw Kinect is worst.
 
+pub mod lag_curve;
 pub mod suite;
 pub mod transfer;
 

@@ -300,6 +300,12 @@ pub fn of_family(family: MethodFamily) -> impl Iterator<Item = &'static Method> 
     METHODS.iter().filter(move |m| m.family == family)
 }
 
+/// The fixed-lag methods (lag [`Lag::Frames`], chosen by `--lag`), in table order: the ones
+/// the report's latency-accuracy curve and `stream --lag` run.
+pub fn fixed_lag() -> impl Iterator<Item = &'static Method> {
+    METHODS.iter().filter(|m| m.lag_adjustable())
+}
+
 /// Every method id, in table order.
 pub fn ids() -> Vec<&'static str> {
     METHODS.iter().map(|m| m.id).collect()
@@ -363,9 +369,7 @@ impl Method {
                         "method {} has no adjustable lag (it looks ahead {}); the fixed-lag methods are {}",
                         self.id,
                         self.lag,
-                        METHODS
-                            .iter()
-                            .filter(|m| m.lag_adjustable())
+                        fixed_lag()
                             .map(|m| m.id)
                             .collect::<Vec<_>>()
                             .join(", ")

@@ -405,6 +405,94 @@ pub fn skeletons(
     c
 }
 
+/// One panel of [`line_panels`]: its y-axis label and the series drawn in it (a value per x).
+pub struct LinePanel {
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+/// Line charts side by side over the same x values (each panel its own linear y axis from
+/// the data's range), a marker at every point, one legend for all panels (the first panel's
+/// series names).
+pub fn line_panels(title: &str, x_label: &str, xs: &[f64], panels: &[LinePanel]) -> Canvas {
+    let (panel_w, legend_w, height) = (420.0, 170.0, 440.0);
+    let width = panel_w * panels.len().max(1) as f64 + legend_w;
+    let mut c = Canvas::new(width as u32, height as u32);
+    c.text(width / 2.0, 20.0, title, 15.0, Anchor::Middle);
+    let xt = ticks(
+        xs.iter().copied().fold(f64::INFINITY, f64::min).min(0.0),
+        xs.iter().copied().fold(0.0, f64::max).max(1.0),
+        6,
+    );
+    let (xa, xb) = (xt[0], *xt.last().unwrap_or(&1.0));
+    let xstep = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
+    for (p, panel) in panels.iter().enumerate() {
+        let left = panel_w * p as f64;
+        let (x0, x1, y0, y1) = (left + 80.0, left + panel_w - 20.0, height - 70.0, 50.0);
+        let vals: Vec<f64> = panel
+            .series
+            .iter()
+            .flat_map(|s| s.values.iter().flatten().copied())
+            .filter(|v| v.is_finite())
+            .collect();
+        let (lo, hi) = (
+            vals.iter().copied().fold(f64::INFINITY, f64::min),
+            vals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            let pad = 0.05 * (hi - lo);
+            (lo - pad, hi + pad)
+        } else if lo.is_finite() {
+            (lo - 0.5 * lo.abs().max(1e-6), hi + 0.5 * hi.abs().max(1e-6))
+        } else {
+            (0.0, 1.0)
+        };
+        let yt = ticks(lo, hi, 6);
+        let ystep = if yt.len() > 1 { yt[1] - yt[0] } else { 1.0 };
+        let sx = |v: f64| x0 + (x1 - x0) * (v - xa) / (xb - xa).max(1e-12);
+        let sy = |v: f64| y0 + (y1 - y0) * (v - lo) / (hi - lo);
+        for t in &yt {
+            c.line(vec![(x0, sy(*t)), (x1, sy(*t))], Color::LIGHT, 1.0);
+            c.text(x0 - 6.0, sy(*t), &tick_label(*t, ystep), 11.0, Anchor::End);
+        }
+        for t in &xt {
+            c.line(vec![(sx(*t), y0), (sx(*t), y1)], Color::LIGHT, 1.0);
+            c.text(
+                sx(*t),
+                y0 + 14.0,
+                &tick_label(*t, xstep),
+                11.0,
+                Anchor::Middle,
+            );
+        }
+        c.line(vec![(x0, y1), (x0, y0), (x1, y0)], Color::BLACK, 1.0);
+        c.text((x0 + x1) / 2.0, y0 + 40.0, x_label, 13.0, Anchor::Middle);
+        c.vtext(left + 20.0, (y0 + y1) / 2.0, &panel.y_label, 13.0);
+        for s in &panel.series {
+            let points: Vec<(f64, f64)> = xs
+                .iter()
+                .zip(&s.values)
+                .filter_map(|(x, v)| v.filter(|v| v.is_finite()).map(|v| (sx(*x), sy(v))))
+                .collect();
+            for (px, py) in &points {
+                c.circle(*px, *py, 3.5, s.color);
+            }
+            if points.len() > 1 {
+                c.line(points, s.color, 2.0);
+            }
+        }
+    }
+    if let Some(first) = panels.first() {
+        let items: Vec<(String, Color)> = first
+            .series
+            .iter()
+            .map(|s| (s.name.clone(), s.color))
+            .collect();
+        legend(&mut c, width - legend_w + 10.0, 60.0, &items);
+    }
+    c
+}
+
 /// The default colour of series `k`.
 pub fn color(k: usize) -> Color {
     PALETTE[k % PALETTE.len()]

@@ -13,6 +13,7 @@ pub mod charts;
 pub mod cross_domain;
 mod document;
 mod figures;
+mod lag_curve;
 mod pipeline;
 pub mod render;
 mod values;
@@ -26,6 +27,7 @@ pub use worst::{worst_clip, worst_frames, WorstClip, WorstFrame};
 
 use crate::dataset::store::Header;
 use crate::dataset::Split;
+use crate::experiment::lag_curve::LagCurve;
 use crate::experiment::suite::SuiteReport;
 use crate::experiment::EvalReport;
 use crate::{Error, Result};
@@ -79,6 +81,17 @@ pub fn describe_dataset(header: &Header, split: Split) -> String {
 /// The file the worst clip's viewer is written to, beside the report.
 pub const VIEWER_FILE: &str = "viewer.html";
 
+/// The report's sections beyond the evaluation table, each present when it was run.
+#[derive(Clone, Copy, Default)]
+pub struct Sections<'a> {
+    /// The worst clip, shown in `viewer.html`.
+    pub clip: Option<&'a WorstClip>,
+    /// The cross-domain suite.
+    pub suite: Option<&'a SuiteReport>,
+    /// The latency-accuracy curve of the fixed-lag methods.
+    pub lag_curve: Option<&'a LagCurve>,
+}
+
 /// Writes `dir/report.md`, `dir/report.html`, `dir/report.json`, `dir/figures/*.{svg,png}`
 /// and, with a clip, `dir/viewer.html` (embedded in the HTML); returns the files written.
 pub fn write(
@@ -86,19 +99,25 @@ pub fn write(
     report: &EvalReport,
     prov: &Provenance,
     worst: &[WorstFrame],
-    clip: Option<&WorstClip>,
-    suite: Option<&SuiteReport>,
+    sections: Sections<'_>,
 ) -> Result<Vec<PathBuf>> {
+    let Sections {
+        clip,
+        suite,
+        lag_curve,
+    } = sections;
     let figdir = dir.join("figures");
     std::fs::create_dir_all(&figdir).map_err(|e| Error::io(&figdir, e))?;
     let figs = figures::figures(report, worst);
+    let curve_fig = lag_curve.map(lag_curve::figure);
     let mut written = Vec::new();
     let mut put = |path: PathBuf, bytes: &[u8]| -> Result<()> {
         std::fs::write(&path, bytes).map_err(|e| Error::io(&path, e))?;
         written.push(path);
         Ok(())
     };
-    for f in &figs {
+    // The curve's figure is drawn in its own section, not the list of figures.
+    for f in figs.iter().chain(&curve_fig) {
         put(
             figdir.join(format!("{}.svg", f.stem)),
             f.canvas.to_svg().as_bytes(),
@@ -106,6 +125,9 @@ pub fn write(
         put(figdir.join(format!("{}.png", f.stem)), &f.canvas.to_png())?;
     }
     let mut blocks = document::document(report, prov, &figs);
+    if let (Some(curve), Some(f)) = (lag_curve, &curve_fig) {
+        blocks.extend(lag_curve::blocks(curve, f));
+    }
     if let Some(c) = clip {
         put(dir.join(VIEWER_FILE), clip_page(c)?.as_bytes())?;
         blocks.push(Block::Heading(2, "The worst clip in 3-D".into()));
@@ -133,11 +155,14 @@ pub fn write(
         report: &'a EvalReport,
         #[serde(skip_serializing_if = "Option::is_none")]
         cross_domain: Option<&'a SuiteReport>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        lag_curve: Option<&'a LagCurve>,
     }
     let json = serde_json::to_string_pretty(&Json {
         provenance: prov,
         report,
         cross_domain: suite,
+        lag_curve,
     })
     .map_err(|e| Error::serialise("the report JSON", e))?;
     put(dir.join("report.json"), json.as_bytes())?;
@@ -264,7 +289,7 @@ mod tests {
             tuning_objective: "J".into(),
         };
         let dir = std::env::temp_dir().join(format!("skelfix-report-{}", std::process::id()));
-        let files = write(&dir, &report, &prov, &[], None, None).unwrap();
+        let files = write(&dir, &report, &prov, &[], Sections::default()).unwrap();
         let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
         assert!(md.contains("0123abc") && md.contains("skelfix report --dataset D"));
         assert!(
@@ -328,8 +353,10 @@ mod tests {
             &report,
             &Provenance::default(),
             &[],
-            Some(&clip),
-            None,
+            Sections {
+                clip: Some(&clip),
+                ..Default::default()
+            },
         )
         .unwrap();
         assert!(files.contains(&dir.join(VIEWER_FILE)));
@@ -349,6 +376,82 @@ mod tests {
         ] {
             assert!(viewer.contains(want), "{want}");
         }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A latency-accuracy curve becomes its own section: the figure (SVG and a valid PNG), and
+    /// a table with a row per lag carrying each method's numbers at that lag, in the curve's
+    /// order; report.json carries the curve.
+    #[test]
+    fn the_lag_curve_is_a_figure_and_a_row_per_lag() {
+        use crate::experiment::lag_curve::{LagCurveMethod, LagPoint};
+        let lags = vec![0, 3, 10, 30];
+        let points = |ape0: f64| -> Vec<LagPoint> {
+            lags.iter()
+                .map(|&l| LagPoint {
+                    lag_frames: l,
+                    ape_m: ape0 - 0.0001 * l as f64,
+                    aje_m_per_frame3: 0.002 / (1.0 + l as f64),
+                })
+                .collect()
+        };
+        let curve = LagCurve {
+            split: "test".into(),
+            lags: lags.clone(),
+            methods: vec![
+                LagCurveMethod {
+                    method: "rts-lag".into(),
+                    points: points(0.0495),
+                },
+                LagCurveMethod {
+                    method: "kf-lag".into(),
+                    points: points(0.032),
+                },
+            ],
+        };
+        let report = EvalReport {
+            default_method: crate::refine::methods::DEFAULT_METHOD.into(),
+            split: "test".into(),
+            dataset_fingerprint: "abc".into(),
+            methods: vec![method("kinect", 0.05, 0.006)],
+        };
+        let dir = std::env::temp_dir().join(format!("skelfix-report-lag-{}", std::process::id()));
+        let files = write(
+            &dir,
+            &report,
+            &Provenance::default(),
+            &[],
+            Sections {
+                lag_curve: Some(&curve),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let png = dir.join("figures/lag_curve.png");
+        assert!(files.contains(&png) && files.contains(&dir.join("figures/lag_curve.svg")));
+        check_png(&std::fs::read(&png).unwrap(), "lag_curve.png");
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        assert!(md.contains("](figures/lag_curve.png)"), "{md}");
+        let section = &md[md.find("## Latency against accuracy").expect("the section")..];
+        let header = "| lag frames | latency ms | rts-lag APE mm | rts-lag AJE m/f^3 | kf-lag APE mm | kf-lag AJE m/f^3 |";
+        assert!(section.contains(header), "{section}");
+        let rows: Vec<&str> = section
+            .lines()
+            .skip_while(|l| !l.starts_with(header))
+            .skip(2)
+            .take_while(|l| l.starts_with('|'))
+            .collect();
+        assert_eq!(rows.len(), lags.len(), "{section}");
+        // lag 10: 333 ms; APE 49.5 - 1.0 and 32.0 - 1.0 mm; AJE 0.002 / 11.
+        assert_eq!(rows[2], "| 10 | 333 | 48.5 | 0.00018 | 31.0 | 0.00018 |");
+        assert_eq!(rows[0], "| 0 | 0 | 49.5 | 0.00200 | 32.0 | 0.00200 |");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap())
+                .unwrap();
+        assert_eq!(
+            json["lag_curve"]["methods"][1]["points"][3]["lag_frames"],
+            30
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -2,10 +2,11 @@
 //! worst raw frames, gather the provenance, write the files. `skelfix report` and the demo call
 //! [`generate`].
 
-use super::{describe_dataset, worst_clip, worst_frames, write, Provenance};
+use super::{describe_dataset, worst_clip, worst_frames, write, Provenance, Sections};
 use crate::dataset::store::fnv1a64;
 use crate::dataset::{PairedDataset, Split};
 use crate::experiment::evaluate;
+use crate::experiment::lag_curve::lag_curve;
 use crate::experiment::suite::{run_suite, SuiteInputs};
 use crate::refine::baselines::Objective;
 use crate::refine::drnn::model::{MODEL_FILE, WEIGHTS_FILE};
@@ -41,6 +42,9 @@ pub struct ReportInputs<'a> {
     pub sweep_reps: usize,
     /// Raw recordings without ground truth, by name, for the cross-domain section.
     pub recordings: Vec<(String, crate::skeleton::Sequence)>,
+    /// The lags (frames, increasing) of the latency-accuracy curve of the fixed-lag methods
+    /// (usually [`crate::experiment::lag_curve::LAG_CURVE_FRAMES`]); empty: no such section.
+    pub lag_curve_frames: Vec<usize>,
 }
 
 /// The methods the cross-domain section runs: all but the soft-KNN trackers (slow, and the
@@ -100,6 +104,25 @@ pub fn generate(
             total: t,
         })
     })?;
+    let curve = if inputs.lag_curve_frames.is_empty() {
+        None
+    } else {
+        Some(lag_curve(
+            ds,
+            &model,
+            Some(&fd),
+            split,
+            &knn,
+            &inputs.lag_curve_frames,
+            &mut |m, lag, d, t| {
+                progress(ReportProgress::Evaluating {
+                    method: &format!("{m} at lag {lag}"),
+                    done: d,
+                    total: t,
+                })
+            },
+        )?)
+    };
     let mut sknnkf = methods::build(
         "sknnkf",
         BuildInputs {
@@ -178,7 +201,10 @@ pub fn generate(
         &result,
         &prov,
         &worst,
-        clip.as_ref(),
-        suite.as_ref(),
+        Sections {
+            clip: clip.as_ref(),
+            suite: suite.as_ref(),
+            lag_curve: curve.as_ref(),
+        },
     )
 }
