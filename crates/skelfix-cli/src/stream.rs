@@ -1,6 +1,8 @@
-//! `skelfix stream [--method ID] [--model DIR] [--input SPEC] [--output SPEC] [--stats]
+//! `skelfix stream [--method ID] [--lag N] [--model DIR] [--input SPEC] [--output SPEC] [--stats]
 //! [--body-timeout S] [--idle-exit S]`: live refinement of a multi-body skeleton stream
-//! ([`skelfix::stream`]).
+//! ([`skelfix::stream`]). A fixed-lag method (`--lag N` frames) writes each frame N frames
+//! after it arrived, at its own time, and the held ones when the input ends; a method that
+//! reads the whole recording is refused.
 //!
 //! Frames are JSON Lines, exactly as `skelfix convert` writes them, with an optional
 //! `"body": N` per frame ([`skelfix::stream::line`]). An input or output SPEC is
@@ -73,6 +75,10 @@ pub struct StreamArgs {
     /// Refined frames the output queue holds before new ones are dropped.
     #[arg(long, default_value_t = 1024)]
     pub queue: usize,
+    /// The look-ahead of a fixed-lag method (kf-lag, rts-lag), frames (default: 10): each
+    /// frame comes out this many frames after it went in.
+    #[arg(long)]
+    pub lag: Option<usize>,
 }
 
 /// An input or output.
@@ -138,6 +144,16 @@ pub type Factory = Box<dyn FnMut() -> skelfix::Result<Box<dyn Refiner>>>;
 /// so a method that cannot be built fails at start, not on the first frame. `view --method`
 /// uses it too.
 pub fn method_factory(id: &str, model_dir: Option<&Path>) -> Result<Factory> {
+    method_factory_at_lag(id, model_dir, None)
+}
+
+/// [`method_factory`] with a fixed-lag method's look-ahead set to `lag` frames (`None`: the
+/// registry's).
+pub fn method_factory_at_lag(
+    id: &str,
+    model_dir: Option<&Path>,
+    lag: Option<usize>,
+) -> Result<Factory> {
     let method = methods::get(id)?;
     if method.needs_dataset() {
         bail!(
@@ -156,12 +172,15 @@ pub fn method_factory(id: &str, model_dir: Option<&Path>) -> Result<Factory> {
     let knn = SoftKnnConfig::default();
     let mut f: Factory = Box::new(move || {
         Ok(method
-            .build(BuildInputs {
-                dataset: None,
-                model: model.as_ref(),
-                fusion: fusion.as_ref(),
-                knn: &knn,
-            })?
+            .build_at_lag(
+                BuildInputs {
+                    dataset: None,
+                    model: model.as_ref(),
+                    fusion: fusion.as_ref(),
+                    knn: &knn,
+                },
+                lag,
+            )?
             .refiner)
     });
     f().with_context(|| format!("building {}", method.id))?;
@@ -282,6 +301,9 @@ fn write_all(mut sink: Sink, rx: Receiver<Out>) -> Result<WriterStats> {
 /// The reading side: parses, refines and queues frames, counting everything it drops.
 struct Pipeline {
     sr: StreamRefiner<Factory>,
+    /// The refined frames one input gave back (several when a body ends under a method that
+    /// looks ahead, none while it fills its lag).
+    ready: Vec<StreamFrame>,
     tx: std::sync::mpsc::SyncSender<Out>,
     warned_invalid: u64,
     warned_full: u64,
@@ -306,29 +328,46 @@ impl Pipeline {
             p.wait(f.frame.time);
             received = Instant::now();
         }
-        let out = match self.sr.push(f.body, &f.frame, f.joints) {
-            Ok(o) => o,
-            Err(e) => {
-                warn(&mut self.warned_refiner, "refiner errors", e);
-                return Ok(());
-            }
-        };
-        match self.tx.try_send(Out {
-            frame: out,
-            received,
-        }) {
-            Ok(()) => Ok(()),
-            Err(TrySendError::Full(_)) => {
-                self.sr.output_full();
-                warn(
-                    &mut self.warned_full,
-                    "dropped frames",
-                    "the output is slower than the input: a frame was dropped",
-                );
-                Ok(())
-            }
-            Err(TrySendError::Disconnected(_)) => bail!("the output stopped"),
+        let mut ready = std::mem::take(&mut self.ready);
+        ready.clear();
+        if let Err(e) = self.sr.push_into(f.body, &f.frame, f.joints, &mut ready) {
+            warn(&mut self.warned_refiner, "refiner errors", e);
         }
+        let sent = self.send(&ready, received);
+        self.ready = ready;
+        sent
+    }
+
+    /// Queues refined frames; `received` is when the input that released them arrived (a
+    /// method with a lag of L frames releases frame t when frame t + L arrives).
+    fn send(&mut self, frames: &[StreamFrame], received: Instant) -> Result<()> {
+        for out in frames {
+            match self.tx.try_send(Out {
+                frame: *out,
+                received,
+            }) {
+                Ok(()) => {}
+                Err(TrySendError::Full(_)) => {
+                    self.sr.output_full();
+                    warn(
+                        &mut self.warned_full,
+                        "dropped frames",
+                        "the output is slower than the input: a frame was dropped",
+                    );
+                }
+                Err(TrySendError::Disconnected(_)) => bail!("the output stopped"),
+            }
+        }
+        Ok(())
+    }
+
+    /// The end of the input: every body gives back the frames its method still holds.
+    fn finish(&mut self) -> Result<()> {
+        let mut ready = Vec::new();
+        if let Err(e) = self.sr.finish(&mut ready) {
+            warn(&mut self.warned_refiner, "refiner errors", e);
+        }
+        self.send(&ready, Instant::now())
     }
 
     fn invalid(&mut self, e: impl std::fmt::Display) {
@@ -494,16 +533,30 @@ pub fn run(a: StreamArgs) -> Result<()> {
     };
     config.validate().context("--body-timeout")?;
     let method = methods::get(&a.method)?;
-    if !method.causal() {
-        // The live path refines each body frame by frame; a method that looks ahead runs on
-        // recordings (refine, eval, view).
+    if method.lag_frames().is_none() {
+        // A method that reads the whole recording first cannot run live; one with a fixed lag
+        // streams that many frames behind its input.
         return Err(skelfix::Error::NotCausal {
             method: method.id.to_string(),
             lag: method.lag.to_string(),
         })
-        .context("stream runs causal methods only (`skelfix methods`: causal = yes); refine the recording instead");
+        .context("stream runs causal and fixed-lag methods only (`skelfix methods`: causal = yes, or a lag in frames); refine the recording instead");
     }
-    let sr = StreamRefiner::new(config, method_factory(&a.method, a.model.as_deref())?)?;
+    let factory = method_factory_at_lag(&a.method, a.model.as_deref(), a.lag)?;
+    let sr = StreamRefiner::new(config, factory)?;
+    let lag = a
+        .lag
+        .filter(|_| method.lag_adjustable())
+        .or(method.lag_frames())
+        .unwrap_or(0);
+    if lag > 0 {
+        eprintln!(
+            "stream: {} looks ahead {lag} frames: each frame comes out {lag} frames ({:.0} ms at {} Hz) after it went in, at its own time; the last ones when the input ends",
+            method.id,
+            lag as f64 * 1000.0 / skelfix::refine::WORKING_RATE_HZ,
+            skelfix::refine::WORKING_RATE_HZ
+        );
+    }
     let sink = Sink::open(&output)?;
     let (tx, rx) = sync_channel::<Out>(a.queue);
     let writer = std::thread::Builder::new()
@@ -516,11 +569,14 @@ pub fn run(a: StreamArgs) -> Result<()> {
         warned_full: 0,
         warned_refiner: 0,
         pace: a.realtime.then(Pacer::new),
+        ready: Vec::new(),
     };
     let read = match &input {
         Spec::Stdio => read_stdin(&mut p),
         net => read_udp(&mut p, net, a.idle_exit),
     };
+    // Frames a method holds back are given out at the end, unless the output is gone.
+    let read = read.and_then(|()| p.finish());
     let Pipeline { sr, tx, .. } = p;
     drop(tx);
     let written = writer

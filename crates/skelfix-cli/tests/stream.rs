@@ -72,9 +72,16 @@ fn lines(p: &Path) -> Vec<String> {
 
 /// `skelfix refine --method kalman-cv IN -o OUT --times working`, as lines.
 fn refined(input: &Path) -> Vec<String> {
+    refined_with(input, &["--method", "kalman-cv"])
+}
+
+/// `skelfix refine ARGS IN -o OUT --times working`, as lines.
+fn refined_with(input: &Path, args: &[&str]) -> Vec<String> {
     let out = input.with_extension("ref.jsonl");
     let o = bin()
-        .args(["refine", "--method", "kalman-cv", "--times", "working"])
+        .arg("refine")
+        .args(args)
+        .args(["--times", "working"])
         .arg(input)
         .arg("-o")
         .arg(&out)
@@ -86,8 +93,15 @@ fn refined(input: &Path) -> Vec<String> {
 
 /// `skelfix stream --method kalman-cv --stats < input`: stdout lines and stderr.
 fn stream_stdin(input: &Path) -> (Vec<String>, String) {
+    stream_with(input, &["--method", "kalman-cv"])
+}
+
+/// `skelfix stream ARGS --stats < input`: stdout lines and stderr.
+fn stream_with(input: &Path, args: &[&str]) -> (Vec<String>, String) {
     let o = bin()
-        .args(["stream", "--method", "kalman-cv", "--stats"])
+        .arg("stream")
+        .args(args)
+        .arg("--stats")
         .stdin(std::fs::File::open(input).unwrap())
         .output()
         .unwrap();
@@ -118,6 +132,55 @@ fn stdin_stream_equals_offline_refine() {
     assert!(err.contains("latency in->out median"), "{err}");
     // The filter changed the input (otherwise equality would prove nothing).
     assert_ne!(lines(&input)[60], want[60]);
+}
+
+/// A fixed-lag method streams: `stream --method kf-lag --lag 10` (and rts-lag at 10 and at its
+/// default) gives the same frames as `refine` of the file, frame by frame at the same times,
+/// the last ones flushed when the input ends, and says its latency at start. A method that
+/// reads the whole recording is still refused, by name.
+#[test]
+fn fixed_lag_stream_equals_offline_refine() {
+    let d = tmp("lag");
+    let input = fixture(&d, "rec", 3, 120);
+    for args in [
+        &["--method", "kf-lag", "--lag", "10"][..],
+        &["--method", "rts-lag", "--lag", "10"],
+        &["--method", "rts-lag"],
+        &["--method", "rts-lag", "--lag", "3"],
+    ] {
+        let want = refined_with(&input, args);
+        let (got, err) = stream_with(&input, args);
+        assert_same(&got, &want);
+        assert!(
+            err.contains("frames in 120, out 120, dropped 0"),
+            "{args:?}: {err}"
+        );
+        let lag = args.get(3).copied().unwrap_or("10");
+        let ms = format!("{:.0} ms", lag.parse::<f64>().unwrap() * 1000.0 / 30.0);
+        assert!(
+            err.contains(&format!("looks ahead {lag} frames")) && err.contains(&ms),
+            "{args:?}: latency stated: {err}"
+        );
+        // The smoother changed the input (otherwise equality would prove nothing).
+        assert_ne!(lines(&input)[60], want[60], "{args:?}");
+    }
+    // kf-lag at 10 and at 0 differ: the look-ahead is used.
+    assert_ne!(
+        refined_with(&input, &["--method", "kf-lag", "--lag", "10"])[60],
+        refined_with(&input, &["--method", "kf-lag", "--lag", "0"])[60]
+    );
+    for whole in ["kf-rts", "butterworth"] {
+        let o = bin()
+            .args(["stream", "--method", whole])
+            .stdin(std::fs::File::open(&input).unwrap())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains(whole) && err.contains("the whole recording"),
+            "{whole}: {err}"
+        );
+    }
 }
 
 #[test]

@@ -18,6 +18,11 @@
 //! - At most [`StreamConfig::max_bodies`] bodies are kept; a new body beyond that evicts the one
 //!   seen longest ago.
 //!
+//! A method with a fixed lag of L frames ([`crate::refine::Lag::Frames`]) streams too, through
+//! [`StreamRefiner::push_into`]: each body's frame t comes out when its frame t + L arrives, at
+//! its own time, and a body that ends, or the input ([`StreamRefiner::finish`]), gives back
+//! the frames still held; the output is again what `run` gives on each body's frames alone.
+//!
 //! Frames keep their times: the live path never resamples. The methods were tuned for the
 //! Kinect's 30 Hz ([`crate::refine::WORKING_RATE_HZ`]) and the input is expected at about that
 //! rate; a faster or slower source still works but filters with per-frame constants smooth it
@@ -142,6 +147,10 @@ pub struct StreamRefiner<F> {
     /// Stream time: the largest frame time seen.
     clock: f64,
     stats: StreamStats,
+    /// A refiner's frames of one call (reused: steady state allocates nothing).
+    held: Vec<Frame>,
+    /// [`StreamRefiner::push`]'s output of one call.
+    one: Vec<StreamFrame>,
 }
 
 impl<F: FnMut() -> Result<Box<dyn Refiner>>> StreamRefiner<F> {
@@ -153,6 +162,8 @@ impl<F: FnMut() -> Result<Box<dyn Refiner>>> StreamRefiner<F> {
             factory,
             clock: f64::NEG_INFINITY,
             stats: StreamStats::default(),
+            held: Vec::new(),
+            one: Vec::new(),
         })
     }
 
@@ -181,24 +192,80 @@ impl<F: FnMut() -> Result<Box<dyn Refiner>>> StreamRefiner<F> {
         self.stats.dropped_output_full += 1;
     }
 
-    /// Refines one frame of `body`. `joints` are the joints the frame names (what
-    /// [`line::parse`] returns; `frame.valid_mask()` for a frame built in code). An error
-    /// (the factory or the refiner failed) drops the frame, counted in
-    /// [`StreamStats::dropped_refiner`]; the body is dropped with it.
+    /// Refines one frame of `body` with a causal method and returns it. `joints` are the
+    /// joints the frame names (what [`line::parse`] returns; `frame.valid_mask()` for a frame
+    /// built in code). An error (the factory or the refiner failed) drops the frame, counted in
+    /// [`StreamStats::dropped_refiner`]; the body is dropped with it. A method that looks ahead
+    /// gives frames back later, so it is driven by [`StreamRefiner::push_into`] instead; here
+    /// it is refused with the error a refiner gives for one frame at once.
     pub fn push(
         &mut self,
         body: Option<BodyId>,
         frame: &Frame,
         joints: JointMask,
     ) -> Result<StreamFrame> {
+        let mut out = std::mem::take(&mut self.one);
+        out.clear();
+        let r = self.push_into(body, frame, joints, &mut out);
+        let got = match (r, out.as_slice()) {
+            (Err(e), _) => Err(e),
+            (Ok(()), [f]) => Ok(*f),
+            (Ok(()), _) => {
+                let b = self.bodies.iter().find(|b| b.id == body);
+                Err(crate::Error::NotCausal {
+                    method: b.map_or("the stream's method", |b| b.refiner.name()).into(),
+                    lag: b.map_or("frames".into(), |b| b.refiner.lag().to_string()),
+                })
+            }
+        };
+        self.one = out;
+        got
+    }
+
+    /// Refines one frame of `body` and appends to `out` the refined frames now ready, each at
+    /// its own time: for a causal method the frame itself; for a method with a lag of L frames
+    /// the body's frame from L frames back once it has them (a live output L frames behind
+    /// the input). A body that ends (timed out, evicted, lost in a frame without joints, or
+    /// restarted by a time going back) first gives back every frame its refiner still holds,
+    /// so no frame is lost; [`StreamRefiner::finish`] does the same for every body at the end
+    /// of the input. Errors as [`StreamRefiner::push`].
+    pub fn push_into(
+        &mut self,
+        body: Option<BodyId>,
+        frame: &Frame,
+        joints: JointMask,
+        out: &mut Vec<StreamFrame>,
+    ) -> Result<()> {
         let start = Instant::now();
-        let out = self.push_untimed(body, frame, joints);
+        let before = out.len();
+        let r = self.push_untimed(body, frame, joints, out);
         self.stats.latency.record(start.elapsed());
-        match &out {
-            Ok(_) => self.stats.frames_out += 1,
-            Err(_) => self.stats.dropped_refiner += 1,
+        self.stats.frames_out += (out.len() - before) as u64;
+        if r.is_err() {
+            self.stats.dropped_refiner += 1;
         }
-        out
+        r
+    }
+
+    /// The end of the input: every body gives back the frames its refiner still holds (in
+    /// body order, each body's in time order) and is dropped.
+    pub fn finish(&mut self, out: &mut Vec<StreamFrame>) -> Result<()> {
+        let before = out.len();
+        let mut result = Ok(());
+        for mut b in std::mem::take(&mut self.bodies) {
+            if let Err(e) = flush_body(&mut b, &mut self.held, out) {
+                self.stats.dropped_refiner += 1;
+                result = result.and(Err(e));
+            }
+        }
+        self.stats.frames_out += (out.len() - before) as u64;
+        result
+    }
+
+    /// Drops body `i`, first giving back what its refiner holds.
+    fn end_body(&mut self, i: usize, out: &mut Vec<StreamFrame>) -> Result<()> {
+        let mut b = self.bodies.swap_remove(i);
+        flush_body(&mut b, &mut self.held, out)
     }
 
     fn push_untimed(
@@ -206,35 +273,43 @@ impl<F: FnMut() -> Result<Box<dyn Refiner>>> StreamRefiner<F> {
         body: Option<BodyId>,
         frame: &Frame,
         joints: JointMask,
-    ) -> Result<StreamFrame> {
+        out: &mut Vec<StreamFrame>,
+    ) -> Result<()> {
         self.stats.frames_in += 1;
         let t = frame.time;
         if t > self.clock {
             self.clock = t;
         }
         let (clock, timeout) = (self.clock, self.config.body_timeout_s);
-        let before = self.bodies.len();
-        self.bodies.retain(|b| clock - b.last_time <= timeout);
-        self.stats.bodies_timed_out += (before - self.bodies.len()) as u64;
+        while let Some(i) = self
+            .bodies
+            .iter()
+            .position(|b| clock - b.last_time > timeout)
+        {
+            self.stats.bodies_timed_out += 1;
+            self.end_body(i, out)?;
+        }
 
         let found = self.bodies.iter().position(|b| b.id == body);
         if !frame.states.iter().any(|s| s.has_position()) {
             let mut mask = joints;
             if let Some(i) = found {
                 mask = JointMask(mask.0 | self.bodies[i].joints.0);
-                self.bodies.swap_remove(i);
                 self.stats.bodies_lost += 1;
+                self.end_body(i, out)?;
             }
-            return Ok(StreamFrame {
+            out.push(StreamFrame {
                 body,
                 frame: *frame,
                 joints: mask,
             });
+            return Ok(());
         }
         let i = match found {
             Some(i) => {
-                let b = &mut self.bodies[i];
-                if t <= b.last_time || t.is_nan() {
+                if t <= self.bodies[i].last_time || t.is_nan() {
+                    let b = &mut self.bodies[i];
+                    flush_body(b, &mut self.held, out)?;
                     b.refiner.reset();
                     b.joints = JointMask::EMPTY;
                     self.stats.time_resets += 1;
@@ -250,8 +325,8 @@ impl<F: FnMut() -> Result<Box<dyn Refiner>>> StreamRefiner<F> {
                                 .total_cmp(&self.bodies[b].last_time)
                         })
                         .unwrap_or(0);
-                    self.bodies.swap_remove(oldest);
                     self.stats.bodies_evicted += 1;
+                    self.end_body(oldest, out)?;
                 }
                 let refiner = (self.factory)()?;
                 self.stats.bodies_started += 1;
@@ -267,18 +342,35 @@ impl<F: FnMut() -> Result<Box<dyn Refiner>>> StreamRefiner<F> {
         let b = &mut self.bodies[i];
         b.joints = JointMask(b.joints.0 | joints.0);
         b.last_time = t;
-        match b.refiner.step(frame) {
-            Ok(out) => Ok(StreamFrame {
-                body,
-                frame: out,
-                joints: b.joints,
-            }),
+        self.held.clear();
+        match b.refiner.push(frame, &mut self.held) {
+            Ok(()) => {
+                out.extend(self.held.iter().map(|f| StreamFrame {
+                    body,
+                    frame: *f,
+                    joints: b.joints,
+                }));
+                Ok(())
+            }
             Err(e) => {
                 self.bodies.swap_remove(i);
                 Err(e)
             }
         }
     }
+}
+
+/// Appends the frames `b`'s refiner still holds (its method's look-ahead) to `out`; the
+/// refiner starts afresh.
+fn flush_body(b: &mut Body, held: &mut Vec<Frame>, out: &mut Vec<StreamFrame>) -> Result<()> {
+    held.clear();
+    b.refiner.flush(held)?;
+    out.extend(held.iter().map(|f| StreamFrame {
+        body: b.id,
+        frame: *f,
+        joints: b.joints,
+    }));
+    Ok(())
 }
 
 #[cfg(test)]
@@ -337,6 +429,75 @@ mod tests {
         assert_eq!((s.frames_in, s.frames_out, s.dropped()), (110, 110, 0));
         assert_eq!(s.bodies_started, 2);
         assert_eq!(s.latency.count(), 110);
+    }
+
+    /// A fixed-lag method (rts-lag at 5 frames): interleaved bodies, one of them ended by a
+    /// frame without joints, the other by the end of the input, give back every frame once at
+    /// its own time, each body's equal to `run` on its frames alone, and nothing of a body
+    /// comes out before its frame 5 frames later has gone in.
+    #[test]
+    fn a_fixed_lag_method_streams_l_frames_behind_and_loses_nothing() {
+        let knn = SoftKnnConfig::default();
+        let lagged = || -> Result<Box<dyn Refiner>> {
+            Ok(methods::get("rts-lag")?
+                .build_at_lag(BuildInputs::none(&knn), Some(5))?
+                .refiner)
+        };
+        let a = body_seq(1.0, 40, 0.0);
+        let b = body_seq(2.0, 30, 0.01);
+        let mut sr = StreamRefiner::new(StreamConfig::default(), lagged).unwrap();
+        let (mut got_a, mut got_b) = (Vec::new(), Vec::new());
+        let mut out = Vec::new();
+        let mut sort = |out: &mut Vec<StreamFrame>| {
+            for o in out.drain(..) {
+                let body_seen = o.frame.states.iter().any(|s| s.has_position());
+                match (o.body, body_seen) {
+                    (Some(1), true) => got_a.push(o.frame),
+                    (Some(2), true) => got_b.push(o.frame),
+                    (b, _) => assert_eq!((b, o.frame.time), (Some(2), 1.2), "passed through"),
+                }
+            }
+        };
+        for i in 0..40 {
+            sr.push_into(Some(1), &a.frames[i], a.joints, &mut out)
+                .unwrap();
+            if i < 5 {
+                assert!(out.is_empty(), "frame {i}: nothing before 5 more frames");
+            } else {
+                assert_eq!(out.len(), 1, "frame {i}");
+                assert_eq!(out[0].frame.time, a.frames[i - 5].time);
+            }
+            sort(&mut out);
+            if i < b.len() {
+                sr.push_into(Some(2), &b.frames[i], b.joints, &mut out)
+                    .unwrap();
+                sort(&mut out);
+            }
+        }
+        // Body 2 ends with a frame without joints: its held frames, then that frame.
+        sr.push_into(Some(2), &Frame::at(1.2), JointMask::EMPTY, &mut out)
+            .unwrap();
+        assert_eq!(out.len(), 6);
+        sort(&mut out);
+        sr.finish(&mut out).unwrap();
+        assert_eq!(out.len(), 5);
+        sort(&mut out);
+        let mut r = lagged().unwrap();
+        let want_a = run(r.as_mut(), &a).unwrap().frames;
+        assert_eq!(got_a, want_a);
+        let want_b = run(r.as_mut(), &b).unwrap().frames;
+        assert_eq!(got_b, want_b);
+        assert_ne!(want_a, a.frames, "the smoother changed the input");
+        let s = sr.stats();
+        assert_eq!((s.frames_in, s.frames_out, s.dropped()), (71, 71, 0));
+        assert_eq!(sr.active_bodies(), 0);
+        // One frame at once is refused, naming the method and its lag.
+        let mut sr = StreamRefiner::new(StreamConfig::default(), lagged).unwrap();
+        let e = sr
+            .push(None, &a.frames[0], a.joints)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rts-lag") && e.contains("5 frames"), "{e}");
     }
 
     #[test]
