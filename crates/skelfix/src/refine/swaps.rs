@@ -10,6 +10,18 @@
 //! hands or knees together (both costs alike) is left alone. A swap that the sensor ends is
 //! followed: the corrected previous frame then matches the raw one again. Bone lengths are
 //! symmetric, so they cannot tell a whole-limb swap apart and are not used.
+//!
+//! It acts only where the evidence is good: when the body faces the sensor within
+//! [`SwapConfig::max_facing_deg`] (its body frame, [`crate::skeleton::body_frame`], turned
+//! about the vertical by at most that much from the camera's z axis). Side-on, the sensor
+//! confuses near and far limbs without exchanging them cleanly, and exchanging them back made
+//! the simulated 60° facing sweep worse than raw. The facing is averaged over the corrected
+//! frames before this one (an exponential average over
+//! [`SwapConfig::facing_smoothing_frames`]): one frame's hips are too noisy (a body turned 60°
+//! reads 30-50° in a third of the simulated frames), and a swapped frame's own hips point
+//! backward. Without hips or shoulders there is no body frame and nothing is exchanged; a
+//! swap the detector missed (its output then faces backward) keeps it off until the average
+//! comes back, so the swap's end is not taken for a new one.
 
 use crate::refine::{Lag, Refiner};
 use crate::skeleton::{Frame, JointId};
@@ -33,11 +45,17 @@ const LEG: [JointId; 4] = [
 ];
 
 /// Detector thresholds. Defaults: a swap must halve the mean displacement and save 4 cm per
-/// joint.
+/// joint, and the body must face the sensor within 45° on average over about 15 frames.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SwapConfig {
     pub ratio: f64,
     pub margin_m: f64,
+    /// The largest turn of the body about the vertical, away from facing the sensor, at which
+    /// swaps are corrected (degrees).
+    pub max_facing_deg: f64,
+    /// Frames the facing is averaged over (the time constant of its exponential average, at
+    /// least 1).
+    pub facing_smoothing_frames: f64,
 }
 
 impl Default for SwapConfig {
@@ -45,8 +63,19 @@ impl Default for SwapConfig {
         SwapConfig {
             ratio: 0.5,
             margin_m: 0.04,
+            max_facing_deg: 45.0,
+            facing_smoothing_frames: 15.0,
         }
     }
+}
+
+/// How far the body of `f` is turned about the vertical from facing the sensor (degrees, 0 to
+/// 180: 90 side-on, 180 its back to the sensor); `None` without a body frame.
+pub fn facing_deg(f: &Frame) -> Option<f64> {
+    let [_, _, back] = crate::skeleton::body_frame(f)?;
+    // The body frame's third axis points out of the back: +z when facing the sensor.
+    let a = back.x.atan2(back.z).to_degrees().abs();
+    a.is_finite().then_some(a)
 }
 
 /// The causal detector: frame in, frame out with swapped limb pairs exchanged back.
@@ -54,6 +83,8 @@ impl Default for SwapConfig {
 pub struct SwapDetector {
     config: SwapConfig,
     prev: Option<Frame>,
+    /// The facing (degrees) averaged over the corrected frames so far.
+    facing: Option<f64>,
     /// Whether the last frame had arms / legs exchanged back.
     pub last_flags: [bool; 2],
 }
@@ -67,6 +98,7 @@ impl SwapDetector {
     }
     pub fn reset(&mut self) {
         self.prev = None;
+        self.facing = None;
         self.last_flags = [false; 2];
     }
 
@@ -93,7 +125,8 @@ impl SwapDetector {
     pub fn check(&mut self, frame: &Frame) -> Frame {
         let mut out = *frame;
         self.last_flags = [false; 2];
-        if let Some(prev) = &self.prev {
+        let frontal = self.facing.is_some_and(|a| a <= self.config.max_facing_deg);
+        if let Some(prev) = self.prev.as_ref().filter(|_| frontal) {
             for (k, limb) in [&ARM[..], &LEG[..]].into_iter().enumerate() {
                 let Some((keep, swap)) = Self::costs(prev, frame, limb) else {
                     continue;
@@ -109,6 +142,10 @@ impl SwapDetector {
             }
         }
         self.prev = Some(out);
+        if let Some(a) = facing_deg(&out) {
+            let k = 1.0 / self.config.facing_smoothing_frames.max(1.0);
+            self.facing = Some(self.facing.map_or(a, |m| m + k * (a - m)));
+        }
         out
     }
 }
@@ -156,13 +193,20 @@ mod tests {
     use crate::skeleton::TrackingState;
     use crate::Vec3;
 
-    /// A body walking sideways, left limbs at -x, right at +x (0.2 m apart at the hips, 0.4 m
-    /// at the shoulders and beyond).
+    /// A body walking sideways, facing the sensor: left limbs at -x, right at +x (0.2 m apart
+    /// at the hips, 0.4 m at the shoulders and beyond), SpineShoulder above SpineBase.
     fn body(t: usize) -> Frame {
+        turned(t, 0.0)
+    }
+
+    /// [`body`] turned about the vertical through x = 0, z = 2.5 by `deg` degrees.
+    fn turned(t: usize, deg: f64) -> Frame {
+        let (sin, cos) = deg.to_radians().sin_cos();
         let mut f = Frame::at(t as f64 / 30.0);
         let dx = 0.005 * t as f64;
         for j in JointId::ALL {
-            let i = j.index() as f64;
+            // Twins at the same height and depth: the body is neither tilted nor turned by them.
+            let i = j.index().min(j.mirror().index()) as f64;
             let side = match j.mirror() {
                 m if m == j => 0.0,
                 _ if j.name().contains("Left") => -1.0,
@@ -173,9 +217,11 @@ mod tests {
             } else {
                 0.2
             };
+            let x = dx + side * half;
+            let z = 0.01 * (i % 3.0);
             f.set(
                 j,
-                Vec3::new(dx + side * half, 1.5 - 0.05 * i, 2.5),
+                Vec3::new(cos * x + sin * z, 0.5 + 0.05 * i, 2.5 - sin * x + cos * z),
                 TrackingState::Tracked,
             );
         }
@@ -205,6 +251,34 @@ mod tests {
             let out = d.check(&input);
             assert_eq!(d.last_flags, [(20..30).contains(&t); 2], "frame {t}");
             assert_eq!(out.positions, truth.positions, "frame {t}");
+        }
+    }
+
+    /// The facing guard: the same 10-frame swap is undone with the body turned 30° from the
+    /// sensor, and left alone (the input passed through) turned 60° or 90° (side-on); the
+    /// facing angle is the turn. (A body with its back to the sensor is not a case: the
+    /// sensor reports it as facing, sides exchanged.)
+    #[test]
+    fn swaps_are_corrected_only_facing_the_sensor() {
+        for (deg, corrected) in [
+            (0.0, true),
+            (30.0, true),
+            (-30.0, true),
+            (60.0, false),
+            (-90.0, false),
+        ] {
+            let facing = facing_deg(&turned(0, deg)).unwrap();
+            assert!((facing - f64::abs(deg)).abs() < 1e-6, "{deg}: {facing}");
+            let mut d = SwapDetector::default();
+            for t in 0..60 {
+                let truth = turned(t, deg);
+                let in_swap = (20..30).contains(&t);
+                let input = if in_swap { swapped(&truth) } else { truth };
+                let out = d.check(&input);
+                assert_eq!(d.last_flags, [in_swap && corrected; 2], "{deg}°, frame {t}");
+                let want = if corrected { truth } else { input };
+                assert_eq!(out.positions, want.positions, "{deg}°, frame {t}");
+            }
         }
     }
 
