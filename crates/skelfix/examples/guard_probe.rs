@@ -117,6 +117,38 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             },
         ),
         (
+            "v0.2<0.08",
+            GuardConfig {
+                follow_velocity_time_s: 0.2,
+                follow_velocity_below_m_per_s: Some(0.08),
+                ..d()
+            },
+        ),
+        (
+            "v0.3<0.08",
+            GuardConfig {
+                follow_velocity_time_s: 0.3,
+                follow_velocity_below_m_per_s: Some(0.08),
+                ..d()
+            },
+        ),
+        (
+            "v0.3<0.06",
+            GuardConfig {
+                follow_velocity_time_s: 0.3,
+                follow_velocity_below_m_per_s: Some(0.06),
+                ..d()
+            },
+        ),
+        (
+            "v0.5<0.06",
+            GuardConfig {
+                follow_velocity_time_s: 0.5,
+                follow_velocity_below_m_per_s: Some(0.06),
+                ..d()
+            },
+        ),
+        (
             "rigid ends",
             GuardConfig {
                 bound_extremities: false,

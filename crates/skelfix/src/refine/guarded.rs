@@ -26,7 +26,12 @@
 //!    `correction_follow |ΔS| + correction_drift dt`, as much as the joint itself moved: the
 //!    networks' correction of a standing leg changes whenever the arms move (a still ankle
 //!    moved 5.9 mm more than raw on the Kinect v1 recordings without this bound, 1.1 mm with
-//!    it and the relaxed bone pass).
+//!    it and the relaxed bone pass). While a joint's averaged speed is below
+//!    `follow_velocity_below_m_per_s` (0.08 m/s), `|ΔS|/dt` is the norm of its velocity
+//!    averaged over `follow_velocity_time_s` (0.3 s): a noisy still joint's frame-to-frame
+//!    displacements point every way and cancel there, so its path length, which the jitter
+//!    inflates, does not let the correction wander; a moving joint's bound is its own
+//!    displacement at once.
 //! 4. **All 25 joints consistent**: a joint outside the 16 (head, hands, feet, tips, thumbs)
 //!    takes its blended parent's correction, `p_c = S_c + c_c` with `c_c` following `p_parent -
 //!    S_parent` under the same `correction_follow` bound as a refined joint, so it moves with
@@ -355,10 +360,10 @@ pub fn pdrnn_guarded(model: &Model) -> Result<Box<dyn Refiner>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Vec3;
     use crate::refine::baselines::tests::noisy_sequence;
     use crate::refine::methods::{self, BuildInputs};
     use crate::skeleton::TrackingState;
+    use crate::Vec3;
 
     fn kalman() -> Box<dyn Refiner> {
         let knn = Default::default();

@@ -56,6 +56,11 @@ pub struct SwapConfig {
     /// Frames the facing is averaged over (the time constant of its exponential average, at
     /// least 1).
     pub facing_smoothing_frames: f64,
+    /// The longest run of frames a limb pair stays exchanged back (frames): a false start
+    /// would otherwise keep the output swapped for the rest of the track, each frame judged
+    /// against the swapped one before it. The sensor's own swaps are brief (a few to 30
+    /// frames); after the cap the raw input is trusted again.
+    pub max_swap_frames: usize,
 }
 
 impl Default for SwapConfig {
@@ -65,6 +70,7 @@ impl Default for SwapConfig {
             margin_m: 0.04,
             max_facing_deg: 45.0,
             facing_smoothing_frames: 15.0,
+            max_swap_frames: 45,
         }
     }
 }
@@ -87,6 +93,8 @@ pub struct SwapDetector {
     facing: Option<f64>,
     /// Whether the last frame had arms / legs exchanged back.
     pub last_flags: [bool; 2],
+    /// Consecutive frames arms / legs have been exchanged back.
+    run: [usize; 2],
 }
 
 impl SwapDetector {
@@ -100,6 +108,7 @@ impl SwapDetector {
         self.prev = None;
         self.facing = None;
         self.last_flags = [false; 2];
+        self.run = [0; 2];
     }
 
     /// Mean displacement of a limb pair from `prev`, as given and exchanged, over the joint
@@ -131,7 +140,9 @@ impl SwapDetector {
                 let Some((keep, swap)) = Self::costs(prev, frame, limb) else {
                     continue;
                 };
-                if swap < self.config.ratio * keep && keep - swap > self.config.margin_m {
+                let capped = self.run[k] >= self.config.max_swap_frames;
+                if !capped && swap < self.config.ratio * keep && keep - swap > self.config.margin_m
+                {
                     self.last_flags[k] = true;
                     for &l in limb {
                         let r = l.mirror();
@@ -140,6 +151,13 @@ impl SwapDetector {
                     }
                 }
             }
+        }
+        for k in 0..2 {
+            self.run[k] = if self.last_flags[k] {
+                self.run[k] + 1
+            } else {
+                0
+            };
         }
         self.prev = Some(out);
         if let Some(a) = facing_deg(&out) {
@@ -282,19 +300,56 @@ mod tests {
         }
     }
 
-    /// Hands and knees together (sides nearly at the same place) are never swapped.
+    /// Hands and knees together (each joint 0.5 mm from its twin, 1 mm of jitter a frame) are
+    /// never swapped: as given and exchanged cost alike, and a chance halving of the cost
+    /// saves millimetres, far below the 4 cm margin.
     #[test]
     fn limbs_together_are_left_alone() {
         let mut d = SwapDetector::default();
         let mut rng = crate::rng::Rng::new(3);
         for t in 0..100 {
-            let mut f = Frame::at(t as f64 / 30.0);
+            let mut f = body(0);
+            f.time = t as f64 / 30.0;
             for j in JointId::ALL {
-                let p = Vec3::new(0.01 * rng.normal(), 1.0 - 0.04 * j.index() as f64, 2.5);
+                if j.mirror() == j || HIPS_AND_SHOULDERS.contains(&j) {
+                    continue;
+                }
+                let side = if j.name().contains("Left") { -1.0 } else { 1.0 };
+                let p = Vec3::new(
+                    side * 0.00025 + 0.001 * rng.normal(),
+                    0.5 + 0.05 * j.index().min(j.mirror().index()) as f64,
+                    2.5 + 0.001 * rng.normal(),
+                );
                 f.set(j, p, TrackingState::Tracked);
             }
             d.check(&f);
             assert_eq!(d.last_flags, [false; 2], "frame {t}");
+        }
+    }
+
+    /// The joints whose sides give the body frame (kept apart so the body faces the sensor).
+    const HIPS_AND_SHOULDERS: [JointId; 4] = [
+        JointId::HipLeft,
+        JointId::HipRight,
+        JointId::ShoulderLeft,
+        JointId::ShoulderRight,
+    ];
+
+    /// A swap that never ends in the input (what a false start looks like to the detector:
+    /// every later frame agrees with the exchanged one) is undone for at most
+    /// `max_swap_frames`, then the input is trusted again and stays trusted.
+    #[test]
+    fn an_endless_swap_is_undone_only_up_to_the_cap() {
+        let cap = SwapConfig::default().max_swap_frames;
+        let mut d = SwapDetector::default();
+        for t in 0..150 {
+            let truth = body(t);
+            let input = if t >= 20 { swapped(&truth) } else { truth };
+            let out = d.check(&input);
+            let corrected = (20..20 + cap).contains(&t);
+            assert_eq!(d.last_flags, [corrected; 2], "frame {t}");
+            let want = if corrected { truth } else { input };
+            assert_eq!(out.positions, want.positions, "frame {t}");
         }
     }
 }

@@ -38,7 +38,7 @@ pub(super) fn document(report: &EvalReport, prov: &Provenance, figs: &[FigureFil
     let mut b = Vec::new();
     b.push(Block::Heading(1, "skelfix reproduction report".into()));
     b.push(Block::Para(format!(
-        "Every tracker of Park, Moon & Suh (2016) and the classic filters users run today, on the **{}** split of the paired dataset {} ({}): one causal per-frame refiner each, run from a reset state over every repetition. Units: positions in metres (tables in mm), jerk in m/frame^3 at 30 Hz (backward third difference) and m/s^3.",
+        "Every tracker of Park, Moon & Suh (2016) and the classic filters users run today, on the **{}** split of the paired dataset {} ({}): one refiner each (causal, or looking ahead as its lag says), run from a reset state over every repetition. Units: positions in metres (tables in mm), jerk in m/frame^3 at 30 Hz (backward third difference) and m/s^3.",
         report.split, report.dataset_fingerprint, source
     )));
     b.push(Block::Heading(2, "Reproduce".into()));
