@@ -295,6 +295,9 @@ fn write_all(mut sink: Sink, rx: Receiver<Out>) -> Result<WriterStats> {
         }
     }
     sink.flush().context("writing to stdout")?;
+    if let Sink::Ws(server) = sink {
+        server.finish();
+    }
     Ok(st)
 }
 

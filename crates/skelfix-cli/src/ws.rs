@@ -12,7 +12,7 @@ use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{sync_channel, RecvTimeoutError, SyncSender, TrySendError};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 use tungstenite::{Message, WebSocket};
 
@@ -43,6 +43,31 @@ pub struct WsServer {
     addr: SocketAddr,
     clients: Arc<Mutex<Vec<SyncSender<Arc<str>>>>>,
     stats: Arc<WsStats>,
+    /// WebSocket clients whose thread has not ended yet (each still has frames to send or
+    /// its peer to close), and the signal that one ended.
+    active: Arc<(Mutex<usize>, Condvar)>,
+}
+
+/// Counts a client's thread as active while it lives.
+struct ActiveClient(Arc<(Mutex<usize>, Condvar)>);
+
+impl ActiveClient {
+    fn new(active: &Arc<(Mutex<usize>, Condvar)>) -> Self {
+        *lock(&active.0) += 1;
+        ActiveClient(active.clone())
+    }
+}
+
+impl Drop for ActiveClient {
+    fn drop(&mut self) {
+        *lock(&self.0 .0) -= 1;
+        self.0 .1.notify_all();
+    }
+}
+
+/// A lock whatever a panicking holder left (the guarded values are plain counts and lists).
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 impl WsServer {
@@ -52,15 +77,39 @@ impl WsServer {
         let addr = listener.local_addr()?;
         let clients: Arc<Mutex<Vec<SyncSender<Arc<str>>>>> = Arc::default();
         let stats: Arc<WsStats> = Arc::default();
-        let (c, s) = (clients.clone(), stats.clone());
+        let active: Arc<(Mutex<usize>, Condvar)> = Arc::default();
+        let (c, s, a) = (clients.clone(), stats.clone(), active.clone());
         std::thread::Builder::new()
             .name("ws-accept".into())
-            .spawn(move || accept_loop(listener, c, s))?;
+            .spawn(move || accept_loop(listener, c, s, a))?;
         Ok(WsServer {
             addr,
             clients,
             stats,
+            active,
         })
+    }
+
+    /// Ends the stream: every client is sent what is queued for it, then a close, before this
+    /// returns (at most [`WRITE_TIMEOUT`] for clients that take nothing): the process must not
+    /// exit with frames still queued for a browser.
+    pub fn finish(self) {
+        lock(&self.clients).clear();
+        let (count, ended) = &*self.active;
+        let deadline = Instant::now() + WRITE_TIMEOUT;
+        let mut n = lock(count);
+        while *n > 0 {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            // A client that finished its handshake meanwhile joined the list: let it go too.
+            lock(&self.clients).clear();
+            n = ended
+                .wait_timeout(n, left.min(POLL))
+                .map(|(g, _)| g)
+                .unwrap_or_else(|p| p.into_inner().0);
+        }
     }
 
     pub fn local_addr(&self) -> SocketAddr {
@@ -93,15 +142,16 @@ fn accept_loop(
     listener: TcpListener,
     clients: Arc<Mutex<Vec<SyncSender<Arc<str>>>>>,
     stats: Arc<WsStats>,
+    active: Arc<(Mutex<usize>, Condvar)>,
 ) {
     for conn in listener.incoming() {
         let Ok(stream) = conn else { continue };
-        let (c, s) = (clients.clone(), stats.clone());
+        let (c, s, a) = (clients.clone(), stats.clone(), active.clone());
         // One thread a connection: the handshake of one slow peer delays no other.
         let _ = std::thread::Builder::new()
             .name("ws-client".into())
             .spawn(move || {
-                if let Err(e) = serve(stream, &c, &s) {
+                if let Err(e) = serve(stream, &c, &s, &a) {
                     eprintln!("warning: stream: a viewer connection ended: {e:#}");
                 }
             });
@@ -133,6 +183,7 @@ fn serve(
     mut stream: TcpStream,
     clients: &Mutex<Vec<SyncSender<Arc<str>>>>,
     stats: &WsStats,
+    active: &Arc<(Mutex<usize>, Condvar)>,
 ) -> Result<()> {
     stream.set_nodelay(true)?;
     stream.set_write_timeout(Some(WRITE_TIMEOUT))?;
@@ -149,6 +200,8 @@ fn serve(
         return serve_page(&mut stream, &head, stats);
     }
     let mut ws = tungstenite::accept(stream).context("WebSocket handshake")?;
+    // Counted before it joins the broadcast list, so `finish` waits for it.
+    let _active = ActiveClient::new(active);
     let (tx, rx) = sync_channel::<Arc<str>>(CLIENT_QUEUE);
     match clients.lock() {
         Ok(mut c) => c.push(tx),
