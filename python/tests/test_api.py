@@ -11,7 +11,7 @@ import skelfix
 from conftest import cli_refine, noisy_walk
 
 
-@pytest.mark.parametrize("method", ["kalman-cv", None, "one-euro"])
+@pytest.mark.parametrize("method", ["kalman-cv", None, "one-euro", "butterworth", "kf-guarded-bi"])
 def test_refine_equals_the_cli_byte_for_byte(cli, recordings, tmp_path, method):
     for src in recordings:
         want = cli_refine(cli, src, tmp_path / f"cli-{src.stem}.csv", method)
@@ -124,6 +124,9 @@ def test_bad_input_raises_with_the_library_message(tmp_path):
         skelfix.Recording.from_arrays(t, good[:, :1], joints=["Spine"])
     with pytest.raises(ValueError, match=r"\(25, 3\)"):
         skelfix.Refiner("kalman-cv").step(np.zeros((20, 3)))
+    # A method that looks ahead refines whole recordings, never one frame at a time.
+    with pytest.raises(skelfix.SkelfixError, match="butterworth looks ahead"):
+        skelfix.Refiner("butterworth").step(np.zeros((25, 3)))
     rec = skelfix.Recording.from_arrays(t, good)
     with pytest.raises(skelfix.SkelfixError, match="3 frames.*2"):
         skelfix.evaluate(rec, skelfix.Recording.from_arrays(t[:2], good[:2]))
