@@ -150,6 +150,25 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             .collect()
     });
     let ids: Vec<&str> = methods.iter().map(String::as_str).collect();
+    if let Some(lag) = a.lag {
+        // A lag given to a run without any fixed-lag method would otherwise go unused unseen.
+        let fixed: Vec<&str> = ids
+            .iter()
+            .copied()
+            .filter(|id| methods::get(id).is_ok_and(|m| m.lag_adjustable()))
+            .collect();
+        if fixed.is_empty() {
+            eprintln!(
+                "warning: --lag {lag} applies to the fixed-lag methods ({}), none of which is evaluated",
+                methods::METHODS
+                    .iter()
+                    .filter(|m| m.lag_adjustable())
+                    .map(|m| m.id)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+    }
     let knn = a.knn.config();
     if a.suite || !a.recording.is_empty() {
         return suite(&a, ds.as_ref(), &model, fd.as_ref(), &ids, &knn);
