@@ -14,7 +14,7 @@
 //!   still joints still scores about 0; one that adds oscillation or drift scores its amplitude.
 
 use super::bone_stats;
-use crate::skeleton::Sequence;
+use crate::skeleton::{JointId, Sequence};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -118,6 +118,12 @@ pub fn still_window_frames(raw: &Sequence) -> usize {
 
 /// RMS distance of points from their mean (m), and the largest distance from it (m).
 fn spread(points: &[Vec3]) -> (f64, f64) {
+    let (mean_square, max) = mean_square_and_max(points);
+    (mean_square.sqrt(), max)
+}
+
+/// Mean square distance of points from their mean (m²), and the largest distance (m).
+fn mean_square_and_max(points: &[Vec3]) -> (f64, f64) {
     let n = points.len() as f64;
     let mean = points.iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / n);
     let (mut sq, mut max) = (0.0, 0.0f64);
@@ -126,7 +132,56 @@ fn spread(points: &[Vec3]) -> (f64, f64) {
         sq += d * d;
         max = max.max(d);
     }
-    ((sq / n).sqrt(), max)
+    (sq / n, max)
+}
+
+/// One still window of a joint ([`for_each_still_window`]).
+pub struct StillWindow<'a> {
+    /// Times of its first and last frame (s).
+    pub t0: f64,
+    pub t1: f64,
+    /// The joint's positions in its frames, in order (m).
+    pub points: &'a [Vec3],
+    /// Their mean square distance from their mean (m²).
+    pub mean_square: f64,
+}
+
+/// Calls `f` with each still window of joint `j` in `raw`: [`still_window_frames`] frames that
+/// all have the joint, spanning at most 1.5 times the nominal time (a window across a long gap,
+/// tracking lost or frames dropped, is not "still for 0.5 s"), every position within
+/// [`STILL_RADIUS_M`] of their mean. Windows overlap: every start frame counts. `buf` holds the
+/// points between calls.
+pub fn for_each_still_window(
+    raw: &Sequence,
+    j: JointId,
+    buf: &mut Vec<Vec3>,
+    mut f: impl FnMut(StillWindow<'_>),
+) {
+    let w = still_window_frames(raw);
+    let max_span = raw
+        .median_frame_time()
+        .map_or(f64::INFINITY, |dt| 1.5 * dt * (w - 1) as f64);
+    for win in raw.frames.windows(w) {
+        let (t0, t1) = (win[0].time, win[w - 1].time);
+        if (t1 - t0).is_nan() || t1 - t0 > max_span {
+            continue;
+        }
+        buf.clear();
+        buf.extend(win.iter().filter_map(|f| f.get(j)));
+        if buf.len() < w {
+            continue;
+        }
+        let (mean_square, max) = mean_square_and_max(buf);
+        if max > STILL_RADIUS_M {
+            continue;
+        }
+        f(StillWindow {
+            t0,
+            t1,
+            points: buf,
+            mean_square,
+        });
+    }
 }
 
 impl NaturalnessAccumulator {
@@ -145,46 +200,28 @@ impl NaturalnessAccumulator {
     }
 
     fn add_still(&mut self, raw: &Sequence, refined: &Sequence) {
-        let w = still_window_frames(raw);
-        self.still_frames = w;
-        // A window across a long gap (tracking lost, frames dropped) is not "still for 0.5 s":
-        // its span may be at most 1.5 times the nominal one (seconds).
-        let max_span = raw
-            .median_frame_time()
-            .map_or(f64::INFINITY, |dt| 1.5 * dt * (w - 1) as f64);
+        self.still_frames = still_window_frames(raw);
         let times: Vec<f64> = refined.frames.iter().map(|f| f.time).collect();
-        let mut raw_pts = Vec::with_capacity(w);
+        let mut raw_pts = Vec::with_capacity(self.still_frames);
         let mut ref_pts = Vec::new();
         for j in raw.joints.intersect(refined.joints).iter() {
-            for win in raw.frames.windows(w) {
-                let (t0, t1) = (win[0].time, win[w - 1].time);
-                if (t1 - t0).is_nan() || t1 - t0 > max_span {
-                    continue;
-                }
-                raw_pts.clear();
-                raw_pts.extend(win.iter().filter_map(|f| f.get(j)));
-                if raw_pts.len() < w {
-                    continue;
-                }
-                let (raw_rms, raw_max) = spread(&raw_pts);
-                if raw_max > STILL_RADIUS_M {
-                    continue;
-                }
+            for_each_still_window(raw, j, &mut raw_pts, |win| {
                 // The refined frames whose times fall in the window's span (1 ns slack for
                 // times carried through arithmetic).
-                let lo = times.partition_point(|t| *t < t0 - 1e-9);
-                let hi = times.partition_point(|t| *t <= t1 + 1e-9);
+                let lo = times.partition_point(|t| *t < win.t0 - 1e-9);
+                let hi = times.partition_point(|t| *t <= win.t1 + 1e-9);
                 ref_pts.clear();
                 ref_pts.extend(refined.frames[lo..hi].iter().filter_map(|f| f.get(j)));
                 if ref_pts.len() < 2 {
-                    continue;
+                    return;
                 }
                 let (ref_rms, _) = spread(&ref_pts);
+                let raw_rms = win.mean_square.sqrt();
                 self.still_n += 1;
                 self.added_sum += (ref_rms - raw_rms).max(0.0);
                 self.refined_sum += ref_rms;
                 self.raw_sum += raw_rms;
-            }
+            });
         }
     }
 

@@ -64,22 +64,21 @@ impl Default for JointGate {
 }
 
 impl JointGate {
-    /// Takes the safe output `s` of this step (`dt` s after the last, `gain` the averages'
-    /// step): updates the averaged speed and returns this step's speed (m/s; 0 on the first).
-    /// `velocity_gain` is the step of the averaged velocity vector the follow bound reads (1:
-    /// none); the speed returned is that average's norm while the averaged speed is below
-    /// `averaged_below`, this step's speed otherwise. `mean_velocity` chooses the averaged
-    /// speed the stillness test reads: the norm of the averaged velocity (jitter cancels) or
-    /// the average of the speeds (a noisy still joint looks like a moving one).
-    pub(super) fn track_speed(
-        &mut self,
-        s: Vec3,
-        dt: f64,
-        gain: f64,
-        velocity_gain: f64,
-        mean_velocity: bool,
-        averaged_below: f64,
-    ) -> f64 {
+    /// Takes the safe output `s` of this step (`step`: its interval and the averages' gains):
+    /// updates the averaged speeds and returns the speed the follow bound reads (m/s; 0 on the
+    /// first step): the norm of the velocity averaged over `follow_velocity_time_s` while the
+    /// averaged speed is below `step.averaged_below`, this step's speed otherwise. The
+    /// stillness test's averaged speed is the norm of the averaged velocity (jitter cancels)
+    /// with `step.mean_velocity`, else the average of the speeds (a noisy still joint looks
+    /// like a moving one).
+    pub(super) fn track_speed(&mut self, s: Vec3, step: &SpeedStep) -> f64 {
+        let SpeedStep {
+            dt,
+            gain,
+            velocity_gain,
+            mean_velocity,
+            averaged_below,
+        } = *step;
         let v = self.prev_safe.map_or(Vec3::ZERO, |p| (s - p) * (1.0 / dt));
         self.prev_safe = Some(s);
         self.mean_velocity = self.mean_velocity + (v - self.mean_velocity) * gain;
@@ -95,4 +94,19 @@ impl JointGate {
             v.norm()
         }
     }
+}
+
+/// One step's interval and the gains of the averaged speeds, the same for every joint.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct SpeedStep {
+    /// Seconds since the last step.
+    pub dt: f64,
+    /// The step of averages over `gate_time_s`.
+    pub gain: f64,
+    /// The step of the velocity averaged over `follow_velocity_time_s` (1: none).
+    pub velocity_gain: f64,
+    /// `still_from_mean_velocity`.
+    pub mean_velocity: bool,
+    /// `follow_velocity_below_m_per_s` (infinite when unset).
+    pub averaged_below: f64,
 }

@@ -54,7 +54,7 @@
 
 use crate::refine::drnn::Model;
 use crate::refine::guard_bones::BoneLengths;
-use crate::refine::guard_gate::JointGate;
+use crate::refine::guard_gate::{JointGate, SpeedStep};
 use crate::refine::Refiner;
 use crate::skeleton::{Frame, JointId, N_JOINTS, PAPER_JOINTS};
 use crate::Result;
@@ -155,9 +155,18 @@ impl Refiner for Guarded {
         self.last_time = Some(frame.time);
         // Exponential-average gain for one step of dt against the time constant.
         let gain = 1.0 - (-dt / self.cfg.gate_time_s).exp();
-        let velocity_gain = match self.cfg.follow_velocity_time_s {
-            t if t > 0.0 => 1.0 - (-dt / t).exp(),
-            _ => 1.0,
+        let speed_step = SpeedStep {
+            dt,
+            gain,
+            velocity_gain: match self.cfg.follow_velocity_time_s {
+                t if t > 0.0 => 1.0 - (-dt / t).exp(),
+                _ => 1.0,
+            },
+            mean_velocity: self.cfg.still_from_mean_velocity,
+            averaged_below: self
+                .cfg
+                .follow_velocity_below_m_per_s
+                .unwrap_or(f64::INFINITY),
         };
         let floor = self.cfg.jerk_floor_m_per_frame3;
         let mut out = *frame;
@@ -237,16 +246,7 @@ impl Refiner for Guarded {
             // w (L - S) only follows slowly (time constant `still_time_s`) while the joint's
             // filtered speed is below `still_speed_m_per_s`, so neither the network's jitter
             // nor a changing confidence moves a still joint.
-            let speed = g.track_speed(
-                s,
-                dt,
-                gain,
-                velocity_gain,
-                self.cfg.still_from_mean_velocity,
-                self.cfg
-                    .follow_velocity_below_m_per_s
-                    .unwrap_or(f64::INFINITY),
-            );
+            let speed = g.track_speed(s, &speed_step);
             let target = (l - s) * w;
             // The time constant falls continuously from `still_time_s` at rest to 0 at
             // `still_speed_m_per_s`, so a joint that starts moving takes up its correction
@@ -276,16 +276,7 @@ impl Refiner for Guarded {
             }
             let s = safe.positions[i];
             let g = &mut self.gates[i];
-            let speed = g.track_speed(
-                s,
-                dt,
-                gain,
-                velocity_gain,
-                self.cfg.still_from_mean_velocity,
-                self.cfg
-                    .follow_velocity_below_m_per_s
-                    .unwrap_or(f64::INFINITY),
-            );
+            let speed = g.track_speed(s, &speed_step);
             out.positions[i] = match j.parent() {
                 Some(p) if out.state(p).has_position() => {
                     // The parent's correction, taken up as fast as this joint itself moves

@@ -203,6 +203,16 @@ mod tests {
     use crate::experiment::{ExerciseResult, MethodResult};
     use crate::metrics::accuracy::Accumulator;
 
+    /// A test split's report of `methods`.
+    fn report_of(methods: Vec<MethodResult>) -> EvalReport {
+        EvalReport {
+            default_method: crate::refine::methods::DEFAULT_METHOD.into(),
+            split: "test".into(),
+            dataset_fingerprint: "abc".into(),
+            methods,
+        }
+    }
+
     fn method(name: &str, ape: f64, aje: f64) -> MethodResult {
         let mut metrics = Accumulator::default().finish();
         metrics.ape_m = ape;
@@ -268,16 +278,11 @@ mod tests {
     /// wins on AJE is said to win.
     #[test]
     fn report_files_say_what_the_numbers_say() {
-        let report = EvalReport {
-            default_method: crate::refine::methods::DEFAULT_METHOD.into(),
-            split: "test".into(),
-            dataset_fingerprint: "abc".into(),
-            methods: vec![
-                method("kinect", 0.05, 0.006),
-                method("sknnkf", 0.032, 0.0017),
-                method("holt-smooth", 0.078, 0.0004),
-            ],
-        };
+        let report = report_of(vec![
+            method("kinect", 0.05, 0.006),
+            method("sknnkf", 0.032, 0.0017),
+            method("holt-smooth", 0.078, 0.0004),
+        ]);
         let prov = Provenance {
             command: "skelfix report --dataset D --model M -o R".into(),
             git_revision: "0123abc".into(),
@@ -341,12 +346,7 @@ mod tests {
             refined: seq(0.01),
             mocap: seq(0.0),
         };
-        let report = EvalReport {
-            default_method: crate::refine::methods::DEFAULT_METHOD.into(),
-            split: "test".into(),
-            dataset_fingerprint: "abc".into(),
-            methods: vec![method("kinect", 0.05, 0.006)],
-        };
+        let report = report_of(vec![method("kinect", 0.05, 0.006)]);
         let dir = std::env::temp_dir().join(format!("skelfix-report-clip-{}", std::process::id()));
         let files = write(
             &dir,
@@ -409,12 +409,7 @@ mod tests {
                 },
             ],
         };
-        let report = EvalReport {
-            default_method: crate::refine::methods::DEFAULT_METHOD.into(),
-            split: "test".into(),
-            dataset_fingerprint: "abc".into(),
-            methods: vec![method("kinect", 0.05, 0.006)],
-        };
+        let report = report_of(vec![method("kinect", 0.05, 0.006)]);
         let dir = std::env::temp_dir().join(format!("skelfix-report-lag-{}", std::process::id()));
         let files = write(
             &dir,

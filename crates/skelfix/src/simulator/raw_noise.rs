@@ -29,7 +29,7 @@
 
 use super::kinect::{depth_scale, simulate_on_clock, SimConfig};
 use crate::metrics::bone_stats;
-use crate::metrics::naturalness::{still_window_frames, STILL_RADIUS_M};
+use crate::metrics::naturalness::for_each_still_window;
 use crate::skeleton::{Frame, JointId, JointMask, Sequence, TrackingState, N_JOINTS};
 use crate::{Error, Result, Vec3};
 use serde::{Deserialize, Serialize};
@@ -101,42 +101,25 @@ impl StillStats {
 /// Median of a χ² with 3 degrees of freedom.
 const CHI2_3_MEDIAN: f64 = 2.366;
 
-/// Per joint, the still windows of `seqs` (each on its own clock, the
-/// [`crate::metrics::naturalness`] rule: [`crate::metrics::naturalness::STILL_WINDOW_S`] of frames spanning at most 1.5
-/// times the nominal time, every position within [`STILL_RADIUS_M`] of their mean).
+/// Per joint, the still windows of `seqs` (each on its own clock, the rule of
+/// [`for_each_still_window`]).
 fn still_stats(seqs: &[&Sequence]) -> Vec<StillStats> {
     JointId::ALL
         .iter()
         .map(|&j| {
             let (mut windows, mut sq) = (0usize, 0.0);
             let mut jerks = Vec::new();
+            let mut buf = Vec::new();
             for s in seqs.iter().filter(|s| s.joints.contains(j)) {
-                let w = still_window_frames(s);
-                let max_span = s
-                    .median_frame_time()
-                    .map_or(f64::INFINITY, |dt| 1.5 * dt * (w - 1) as f64);
-                for win in s.frames.windows(w) {
-                    let span = win[w - 1].time - win[0].time;
-                    if span.is_nan() || span > max_span {
-                        continue;
-                    }
-                    let pts: Vec<Vec3> = win.iter().filter_map(|f| f.get(j)).collect();
-                    if pts.len() < w {
-                        continue;
-                    }
-                    let mean = pts.iter().fold(Vec3::ZERO, |a, p| a + *p) * (1.0 / w as f64);
-                    let d: Vec<f64> = pts.iter().map(|p| (*p - mean).norm()).collect();
-                    if d.iter().any(|d| *d > STILL_RADIUS_M) {
-                        continue;
-                    }
+                for_each_still_window(s, j, &mut buf, |win| {
                     windows += 1;
-                    sq += d.iter().map(|d| d * d).sum::<f64>() / w as f64;
+                    sq += win.mean_square;
                     // Each window's last third difference only: overlapping windows would
                     // count the same differences many times.
-                    let k = w - 4;
-                    let j3 = pts[k + 3] - pts[k + 2] * 3.0 + pts[k + 1] * 3.0 - pts[k];
+                    let p = &win.points[win.points.len() - 4..];
+                    let j3 = p[3] - p[2] * 3.0 + p[1] * 3.0 - p[0];
                     jerks.push(j3.dot(j3));
-                }
+                });
             }
             StillStats {
                 windows,

@@ -13,6 +13,7 @@
 
 use super::windows::WindowSet;
 use crate::refine::drnn::linalg::{add_bias_rows, col_sums_acc, gemm};
+use crate::refine::drnn::network::LayerSlots;
 use crate::refine::drnn::{Architecture, Layout};
 
 /// Buffers for one chunk, reused between chunks (grown, never shrunk).
@@ -52,6 +53,38 @@ fn relu(v: &mut [f32]) {
 }
 
 /// `z = da * [a > 0]` (the ReLU's derivative from its output).
+/// Backward through a dense layer's input part over `rows` rows: with `input` (rows x
+/// `ly.input`) and the pre-activation gradient `dz` (rows x width), adds the weight and bias
+/// gradients into `grad` and, given `da`, writes the input's gradient there (rows x
+/// `ly.input`).
+fn dense_backward(
+    ly: &LayerSlots,
+    rows: usize,
+    input: &[f32],
+    dz: &[f32],
+    p: &[f32],
+    grad: &mut [f32],
+    da: Option<&mut [f32]>,
+) {
+    let h = ly.width;
+    let gu = ly.u..ly.u + ly.input * h;
+    gemm(
+        ly.input,
+        rows,
+        h,
+        input,
+        true,
+        dz,
+        false,
+        1.0,
+        &mut grad[gu.clone()],
+    );
+    col_sums_acc(dz, &mut grad[ly.b..ly.b + h]);
+    if let Some(da) = da {
+        gemm(rows, h, ly.input, dz, false, &p[gu], true, 0.0, da);
+    }
+}
+
 fn mask(da: &[f32], a: &[f32], dz: &mut [f32]) {
     for ((z, &d), &ak) in dz.iter_mut().zip(da).zip(a) {
         *z = if ak > 0.0 { d } else { 0.0 };
@@ -318,23 +351,9 @@ pub fn loss_and_grad(
             }
             None => mask(da, a, dz),
         }
-        let gu = ly.u..ly.u + ly.input * h;
         if l > r {
-            let input = &s.acts[l - r - 1];
-            gemm(
-                ly.input,
-                rows,
-                h,
-                input,
-                true,
-                dz,
-                false,
-                1.0,
-                &mut grad[gu.clone()],
-            );
-            col_sums_acc(dz, &mut grad[ly.b..ly.b + h]);
             let da = fit(&mut s.da, rows * ly.input);
-            gemm(rows, h, ly.input, dz, false, &p[gu], true, 0.0, da);
+            dense_backward(ly, rows, &s.acts[l - r - 1], dz, p, grad, Some(da));
         } else {
             // The prefix's gradient: rows summed per frame, in row order.
             let fdz = fit(&mut s.frame_dz, n_frames * h);
@@ -346,22 +365,8 @@ pub fn loss_and_grad(
                 }
             }
             let input: &[f32] = if r == 0 { &s.x } else { &s.frame_acts[r - 1] };
-            gemm(
-                ly.input,
-                n_frames,
-                h,
-                input,
-                true,
-                fdz,
-                false,
-                1.0,
-                &mut grad[gu.clone()],
-            );
-            col_sums_acc(fdz, &mut grad[ly.b..ly.b + h]);
-            if r > 0 {
-                let fda = fit(&mut s.frame_da, n_frames * ly.input);
-                gemm(n_frames, h, ly.input, fdz, false, &p[gu], true, 0.0, fda);
-            }
+            let fda = (r > 0).then(|| fit(&mut s.frame_da, n_frames * ly.input));
+            dense_backward(ly, n_frames, input, fdz, p, grad, fda);
         }
     }
     for l in (0..r).rev() {
@@ -370,23 +375,8 @@ pub fn loss_and_grad(
         let fdz = fit(&mut s.frame_dz, n_frames * h);
         mask(&s.frame_da[..n_frames * h], &s.frame_acts[l], fdz);
         let input: &[f32] = if l == 0 { &s.x } else { &s.frame_acts[l - 1] };
-        let gu = ly.u..ly.u + ly.input * h;
-        gemm(
-            ly.input,
-            n_frames,
-            h,
-            input,
-            true,
-            fdz,
-            false,
-            1.0,
-            &mut grad[gu.clone()],
-        );
-        col_sums_acc(fdz, &mut grad[ly.b..ly.b + h]);
-        if l > 0 {
-            let fda = fit(&mut s.frame_da, n_frames * ly.input);
-            gemm(n_frames, h, ly.input, fdz, false, &p[gu], true, 0.0, fda);
-        }
+        let fda = (l > 0).then(|| fit(&mut s.frame_da, n_frames * ly.input));
+        dense_backward(ly, n_frames, input, fdz, p, grad, fda);
     }
     loss * scale
 }

@@ -63,34 +63,29 @@ pub fn kf_smoothed(model: &Model, lag: Lag) -> Result<Box<dyn Refiner>> {
     )))
 }
 
+/// `first`, then the zero-phase Butterworth at its defaults on every joint, as method `id`.
+fn then_butterworth(id: &str, first: Box<dyn Refiner>) -> Result<Box<dyn Refiner>> {
+    use crate::refine::baselines::FilterParams;
+    let low_pass = super::butterworth::ButterworthParams::default().refiner("butterworth")?;
+    Ok(Box::new(super::chain::Chain::new(id, first, low_pass)))
+}
+
 /// `kf-rts-butterworth`: `kf-rts`, then the zero-phase Butterworth at its defaults on every
 /// joint (the fusion's model trusts the vDRNN velocity, so its smoothed output keeps that
 /// velocity's frame-to-frame jitter; the low-pass removes it).
 pub fn kf_rts_butterworth(model: &Model, lag: Lag) -> Result<Box<dyn Refiner>> {
-    use crate::refine::baselines::FilterParams;
-    let low_pass = super::butterworth::ButterworthParams::default().refiner("butterworth")?;
-    Ok(Box::new(super::chain::Chain::new(
-        "kf-rts-butterworth",
-        kf_smoothed(model, lag)?,
-        low_pass,
-    )))
+    then_butterworth("kf-rts-butterworth", kf_smoothed(model, lag)?)
 }
 
 /// `kf-bi`: `kf-rts` run forward and over the recording played backward, averaged
 /// ([`super::bidirectional`]), then the zero-phase Butterworth.
 pub fn kf_bidirectional(model: &Model, _: Lag) -> Result<Box<dyn Refiner>> {
-    use crate::refine::baselines::FilterParams;
     let both = super::bidirectional::Bidirectional::new(
         "kf-bi",
         kf_smoothed(model, Lag::Whole)?,
         kf_smoothed(model, Lag::Whole)?,
     );
-    let low_pass = super::butterworth::ButterworthParams::default().refiner("butterworth")?;
-    Ok(Box::new(super::chain::Chain::new(
-        "kf-bi",
-        Box::new(both),
-        low_pass,
-    )))
+    then_butterworth("kf-bi", Box::new(both))
 }
 
 /// `kf-guarded-butterworth`: the default causal method (`kf-guarded`, safe on recordings it
@@ -98,31 +93,22 @@ pub fn kf_bidirectional(model: &Model, _: Lag) -> Result<Box<dyn Refiner>> {
 /// for users' recordings, where the unguarded `kf-rts-butterworth` and `kf-bi` make raw
 /// input from other labs worse (bone lengths, still joints).
 pub fn kf_guarded_butterworth(model: &Model, _: Lag) -> Result<Box<dyn Refiner>> {
-    use crate::refine::baselines::FilterParams;
-    let low_pass = super::butterworth::ButterworthParams::default().refiner("butterworth")?;
-    Ok(Box::new(super::chain::Chain::new(
+    then_butterworth(
         "kf-guarded-butterworth",
         crate::refine::guarded::kf_guarded(model)?,
-        low_pass,
-    )))
+    )
 }
 
 /// `kf-guarded-bi`: `kf-guarded` run forward and over the recording played backward,
 /// averaged ([`super::bidirectional`]), then the zero-phase Butterworth: both directions'
 /// guards keep it from making raw input worse, the average cancels each direction's lag.
 pub fn kf_guarded_bidirectional(model: &Model, _: Lag) -> Result<Box<dyn Refiner>> {
-    use crate::refine::baselines::FilterParams;
     let both = super::bidirectional::Bidirectional::new(
         "kf-guarded-bi",
         crate::refine::guarded::kf_guarded(model)?,
         crate::refine::guarded::kf_guarded(model)?,
     );
-    let low_pass = super::butterworth::ButterworthParams::default().refiner("butterworth")?;
-    Ok(Box::new(super::chain::Chain::new(
-        "kf-guarded-bi",
-        Box::new(both),
-        low_pass,
-    )))
+    then_butterworth("kf-guarded-bi", Box::new(both))
 }
 
 impl Smoothable for FusionRecords {
