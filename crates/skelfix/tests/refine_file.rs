@@ -217,3 +217,41 @@ fn a_bad_frame_late_in_a_streamed_file_leaves_the_output_as_it_was() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
+
+/// A recording at another rate whose last frame falls between two working-rate ticks keeps
+/// its last frames whole: frames past the last tick take the last refined correction on their
+/// own positions (they were written as not tracked before).
+#[test]
+fn an_input_at_another_rate_loses_no_frame_at_its_end() {
+    let dir = tmp("rate-end");
+    // 16.7 Hz: 100 frames end at 5.928 s, between the ticks at 5.900 and 5.933 s.
+    let (csv, _) = fixture(&dir, "slow", 100, 16.7);
+    let seq = io::read(&csv, &ReadOptions::default()).unwrap();
+    let model = Model::shipped().unwrap();
+    for id in ["kalman-cv", "kf-guarded"] {
+        let mut r = refiner(id, &model);
+        let (out, resampled) = refine_recording(r.as_mut(), &seq, OutputTimes::Input).unwrap();
+        assert!(resampled);
+        assert_eq!(out.len(), seq.len());
+        let n = seq.len() - 1;
+        for t in [n - 1, n] {
+            for j in skelfix::JointId::ALL {
+                assert_eq!(
+                    seq.frames[t].get(j).is_some(),
+                    out.frames[t].get(j).is_some(),
+                    "{id}: frame {t} of {} joint {j:?}",
+                    seq.len()
+                );
+            }
+        }
+        // The last frame moved with the input, by the correction of the tick before it.
+        let j = skelfix::JointId::SpineMid;
+        let step_in = seq.frames[n].get(j).unwrap() - seq.frames[n - 1].get(j).unwrap();
+        let step_out = out.frames[n].get(j).unwrap() - out.frames[n - 1].get(j).unwrap();
+        assert!(
+            (step_in - step_out).norm() < 0.05,
+            "{id}: {step_in:?} against {step_out:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

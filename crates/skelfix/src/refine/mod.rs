@@ -197,6 +197,20 @@ pub fn refine_recording(
         OutputTimes::Input => {
             let t: Vec<f64> = seq.frames.iter().map(|f| f.time).collect();
             let mut back = crate::skeleton::sample_at(&out, &t, &Default::default())?;
+            // The working clock stops at its last tick, up to one working frame before the
+            // input's last time: input frames past it keep the last refined correction (refined
+            // minus working input), added to their own positions, instead of being lost.
+            let last = out.frames.last().zip(working.frames.last());
+            for (b, f) in back.frames.iter_mut().zip(&seq.frames) {
+                let Some((o, w)) = last.filter(|(o, _)| f.time > o.time) else {
+                    continue;
+                };
+                for j in crate::JointId::ALL {
+                    if let (Some(p), Some(q), Some(r)) = (f.get(j), o.get(j), w.get(j)) {
+                        b.set(j, p + (q - r), f.state(j));
+                    }
+                }
+            }
             // A joint the input lacked in a frame stays lacking there.
             for (b, f) in back.frames.iter_mut().zip(&seq.frames) {
                 for j in crate::JointId::ALL {
