@@ -5,10 +5,12 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use skelfix::dataset::{self, Split};
 use skelfix::refine::drnn::NetworkKind;
-use skelfix::refine::drnn::PdrnnRefiner;
-use skelfix::refine::drnn::RootEncoding;
+use skelfix::refine::drnn::{RootEncoding, Views};
+use skelfix::refine::fusion::trackers;
 use skelfix::refine::PassThrough;
-use skelfix::training::drnn::{self, OptimizerConfig, Preset, TrainConfig, TrainProgress, Which};
+use skelfix::training::drnn::{
+    self, MemberData, OptimizerConfig, Preset, TrainConfig, TrainProgress, Which,
+};
 use skelfix::training::model_dir::train_into;
 use std::path::PathBuf;
 
@@ -52,9 +54,27 @@ pub struct TrainArgs {
     /// Augmented copies of each training repetition (turned, mirrored); 0 = none.
     #[arg(long)]
     pub augment: Option<usize>,
+    /// The pDRNN's window (frames; the paper's 7).
+    #[arg(long)]
+    pub pdrnn_window: Option<usize>,
+    /// Seed of the augmented copies' turns and mirrors (default 7).
+    #[arg(long)]
+    pub augment_seed: Option<u64>,
     /// pDRNN pose encoding (default correction; absolute is the paper's; see the README).
     #[arg(long, value_enum)]
     pub root: Option<RootEncoding>,
+    /// Members of the model, each trained from its own seeds and averaged by the trackers
+    /// (the shipped preset's default is 4, the others' 1; see the README's ensemble table).
+    #[arg(long)]
+    pub members: Option<usize>,
+    /// Which training pairs each member sees (`alternate-real`: members 2, 4, ... the real
+    /// pairs alone).
+    #[arg(long, value_enum)]
+    pub member_data: Option<MemberData>,
+    /// How the trackers present the input to the model (`plain-and-mirrored`: also mirrored,
+    /// averaged; the shipped preset's default, the others' `plain`).
+    #[arg(long, value_enum)]
+    pub views: Option<Views>,
 }
 
 /// A progress bar per network for [`train_into`]'s callback, with the losses as its message.
@@ -90,6 +110,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
     if let Some(n) = a.augment {
         cfg.augment.copies = n;
     }
+    if let Some(s) = a.augment_seed {
+        cfg.augment.seed = s;
+    }
     for (k, net) in [&mut cfg.pdrnn, &mut cfg.vdrnn, &mut cfg.vdrnnplus]
         .into_iter()
         .enumerate()
@@ -116,6 +139,18 @@ pub fn run(a: TrainArgs) -> Result<()> {
     if let Some(r) = a.root {
         cfg.pdrnn.root_encoding = r;
     }
+    if let Some(w) = a.pdrnn_window {
+        cfg.pdrnn.window = w;
+    }
+    if let Some(n) = a.members {
+        cfg.members = n;
+    }
+    if let Some(d) = a.member_data {
+        cfg.member_data = d;
+    }
+    if let Some(v) = a.views {
+        cfg.views = v;
+    }
     let which = a.only.unwrap_or(Which::All);
     println!(
         "training on {} ({} train / {} valid / {} test frames), preset {}",
@@ -134,13 +169,19 @@ pub fn run(a: TrainArgs) -> Result<()> {
     );
     // Test-split APE of the raw Kinect and the pDRNN: the headline check of the networks.
     let raw = drnn::refined_ape(&mut PassThrough, ds.split(Split::Test))?;
-    if let Ok(p) = model.network(NetworkKind::Pdrnn) {
-        let ape = drnn::refined_ape(&mut PdrnnRefiner::new(p)?, ds.split(Split::Test))?;
+    if model.network(NetworkKind::Pdrnn).is_ok() {
+        // Every member's pDRNN, averaged, as the `pdrnn` tracker runs them.
+        let ape = drnn::refined_ape(trackers::pdrnn(&model)?.as_mut(), ds.split(Split::Test))?;
         println!(
-            "test APE: kinect {:.1} mm, pdrnn {:.1} mm ({:+.1}%)",
+            "test APE: kinect {:.1} mm, pdrnn {:.1} mm ({:+.1}%){}",
             raw * 1000.0,
             ape * 1000.0,
-            100.0 * (ape - raw) / raw
+            100.0 * (ape - raw) / raw,
+            if model.n_members() > 1 {
+                format!(", {} members averaged", model.n_members())
+            } else {
+                String::new()
+            }
         );
     }
     for (name, net) in &model.networks {

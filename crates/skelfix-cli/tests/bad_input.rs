@@ -110,6 +110,8 @@ fn absurd_model_and_dataset_headers_are_errors() {
             .into_iter()
             .collect(),
         kalman: None,
+        members: Vec::new(),
+        views: Default::default(),
     };
     let mdir = d.join("model");
     model.save(&mdir).unwrap();

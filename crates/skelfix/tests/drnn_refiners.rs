@@ -60,6 +60,8 @@ fn small_model() -> (Model, FusionData) {
         preset: "test".into(),
         networks,
         kalman: Some(kalman.clone()),
+        members: Vec::new(),
+        views: Default::default(),
     };
     let mut keys = Vec::new();
     for f in &walk(400, 11).frames {
@@ -115,6 +117,15 @@ fn refiners() -> Vec<Box<dyn Refiner>> {
     };
     for m in methods::of_family(MethodFamily::Raw).chain(methods::of_family(MethodFamily::Paper)) {
         v.push(m.build(inputs).unwrap().refiner);
+    }
+    // The causal trackers of a model of members (their means).
+    let members = members_model(2);
+    for id in ["pdrnn", "kf", "kf-guarded"] {
+        let inputs = BuildInputs {
+            model: Some(&members),
+            ..BuildInputs::none(&knn)
+        };
+        v.push(methods::build(id, inputs).unwrap().refiner);
     }
     v
 }
@@ -215,6 +226,8 @@ fn model_files_round_trip_and_fail_clearly() {
             q: vec![1e-4; 48],
             r: vec![4e-4; 48],
         }),
+        members: Vec::new(),
+        views: Default::default(),
     };
     m.save(&dir).unwrap();
     assert_eq!(Model::load(&dir).unwrap(), m);
@@ -243,5 +256,114 @@ fn model_files_round_trip_and_fail_clearly() {
     .unwrap();
     let e = Model::load(&dir).unwrap_err().to_string();
     assert!(e.contains("model.json") && e.contains("version"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A model of `n` members, each a small untrained pDRNN and vDRNN from its own seeds.
+fn members_model(n: usize) -> Model {
+    let member = |k: u64| {
+        let mut networks = BTreeMap::new();
+        networks.insert(
+            NetworkKind::Pdrnn,
+            net(7, 10 * k + 1, RootEncoding::Correction),
+        );
+        networks.insert(
+            NetworkKind::Vdrnn,
+            net(20, 10 * k + 2, RootEncoding::Absolute),
+        );
+        Model {
+            dataset_fingerprint: "abc".into(),
+            preset: "test".into(),
+            networks,
+            kalman: Some(KalmanParams {
+                q: vec![1e-4 * (k + 1) as f64; 48],
+                r: vec![4e-4; 48],
+            }),
+            members: Vec::new(),
+            views: Default::default(),
+        }
+    };
+    let mut m = member(0);
+    m.members = (1..n as u64).map(member).collect();
+    m
+}
+
+#[test]
+fn a_model_of_members_round_trips_and_its_trackers_average_them() {
+    let dir = std::env::temp_dir().join(format!("skelfix-members-{}", std::process::id()));
+    let m = members_model(3);
+    m.save(&dir).unwrap();
+    assert!(dir.join("member-2/model.json").exists());
+    assert!(dir.join("member-3/weights.safetensors").exists());
+    let back = Model::load(&dir).unwrap();
+    assert_eq!(back, m);
+    assert_eq!(back.n_members(), 3);
+
+    // Each tracker of the model is the mean of the same tracker of each member alone.
+    let seq = walk(80, 3);
+    let alone = |k: usize| {
+        let mut one = m.each_member().nth(k).unwrap().clone();
+        one.members.clear();
+        one
+    };
+    for id in ["pdrnn", "kf", "kf-rts", "kf-lag"] {
+        let knn = SoftKnnConfig::default();
+        let build = |model: &Model| {
+            let inputs = BuildInputs {
+                model: Some(model),
+                ..BuildInputs::none(&knn)
+            };
+            methods::build(id, inputs).unwrap().refiner
+        };
+        let whole = run(build(&m).as_mut(), &seq).unwrap();
+        let parts: Vec<Sequence> = (0..3)
+            .map(|k| run(build(&alone(k)).as_mut(), &seq).unwrap())
+            .collect();
+        assert_eq!(whole.len(), seq.len(), "{id}");
+        let mut moved = 0.0;
+        for t in 0..seq.len() {
+            for j in PAPER_JOINTS {
+                let (Some(p), Some(a), Some(b), Some(c)) = (
+                    whole.frames[t].get(j),
+                    parts[0].frames[t].get(j),
+                    parts[1].frames[t].get(j),
+                    parts[2].frames[t].get(j),
+                ) else {
+                    continue;
+                };
+                let want = (a + b + c) * (1.0 / 3.0);
+                assert!((p - want).norm() < 1e-9, "{id} frame {t} {j:?}");
+                moved += (a - b).norm();
+            }
+        }
+        // The members differ, so the mean is not any one of them.
+        assert!(moved > 1e-3, "{id}: the members gave the same output");
+    }
+
+    // A listed member must be named as the writer names it, and have no members itself.
+    let mp = dir.join("model.json");
+    let text = std::fs::read_to_string(&mp).unwrap();
+    std::fs::write(&mp, text.replace("\"member-2\"", "\"../elsewhere\"")).unwrap();
+    let e = Model::load(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("model.json") && e.contains("../elsewhere"),
+        "{e}"
+    );
+    std::fs::write(&mp, &text).unwrap();
+    let inner = dir.join("member-3/model.json");
+    let member_text = std::fs::read_to_string(&inner).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut w: serde_json::Value = serde_json::from_str(&member_text).unwrap();
+    w["members"] = v["members"].clone();
+    std::fs::write(&inner, w.to_string()).unwrap();
+    let e = Model::load(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("member-3") && e.contains("members of its own"),
+        "{e}"
+    );
+    std::fs::write(&inner, &member_text).unwrap();
+    std::fs::remove_dir_all(dir.join("member-3")).unwrap();
+    let e = Model::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("member-3"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -158,6 +158,33 @@ fn paper_only(mut seq: Sequence) -> Sequence {
     seq
 }
 
+/// Whether a repetition of a mixed set is one [`build_mix`] simulated: a copy of a real
+/// repetition (`<id>_sim<c>`) or a clip piece (`clip<ci>_<pi>_<c>`), by the ids it gives them.
+pub fn is_simulated(info: &RepInfo) -> bool {
+    let copy = info
+        .id
+        .rsplit_once("_sim")
+        .is_some_and(|(_, c)| !c.is_empty() && c.bytes().all(|b| b.is_ascii_digit()));
+    copy || info.id.starts_with("clip")
+}
+
+/// The set without its simulated repetitions ([`is_simulated`]): a mixed set's real pairs.
+pub fn real_only(ds: &PairedDataset) -> PairedDataset {
+    let reps: Vec<_> = ds
+        .reps
+        .iter()
+        .filter(|r| !is_simulated(&r.info))
+        .cloned()
+        .collect();
+    let mut header = ds.header.clone();
+    header.reps = reps.iter().map(|r| r.info.clone()).collect();
+    PairedDataset {
+        header,
+        reps,
+        fingerprint: ds.fingerprint.clone(),
+    }
+}
+
 /// One simulated pair on the truth's clock: the stream resampled at the truth's frame times,
 /// as `refine` resamples real input.
 fn simulated_pair(
@@ -289,4 +316,73 @@ pub fn build_mix(
         skipped,
         frames_by_split,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulator::body::Body;
+    use crate::simulator::motion::perform;
+
+    #[test]
+    fn the_real_pairs_of_a_mixed_set_are_the_ones_it_was_built_from() {
+        let mut rng = Rng::new(3);
+        let body = Body::from_height(1.7);
+        let mut reps = Vec::new();
+        for (k, split) in [Split::Train, Split::Train, Split::Valid]
+            .into_iter()
+            .enumerate()
+        {
+            let m = perform("bowing", &body, &mut rng).unwrap();
+            let mut kinect = m.clone();
+            kinect.map_positions(|p| p + crate::Vec3::new(0.01, 0.0, 0.0));
+            reps.push(crate::dataset::PairedRep {
+                info: RepInfo {
+                    id: format!("m01_s0{k}_e01"),
+                    exercise: 1,
+                    subject: k as u32,
+                    repetition: 1,
+                    split,
+                    n_frames: m.len(),
+                    time_scale: 1.0,
+                    time_offset_s: 0.0,
+                    kinect_ape_m: 0.01,
+                },
+                kinect,
+                mocap: m,
+            });
+        }
+        let real = PairedDataset {
+            header: Header {
+                format_version: store::FORMAT_VERSION,
+                joints: crate::JointId::ALL.to_vec(),
+                frame_rate_hz: 30.0,
+                reps: reps.iter().map(|r| r.info.clone()).collect(),
+                config: serde_json::Value::Null,
+            },
+            reps,
+            fingerprint: "real".into(),
+        };
+        let clip = perform("punching", &body, &mut rng).unwrap();
+        let dir = std::env::temp_dir().join(format!("skelfix-mix-{}", std::process::id()));
+        let cfg = MixConfig::default();
+        let report = build_mix(
+            &real,
+            &[("punch".into(), clip)],
+            &cfg,
+            &SimConfig::default(),
+            &dir,
+            &mut |_, _| {},
+        )
+        .unwrap();
+        let mixed = store::load(&dir).unwrap();
+        let simulated = mixed.reps.iter().filter(|r| is_simulated(&r.info)).count();
+        assert!(report.simulated_reps > 0 && report.clip_pieces > 0);
+        assert_eq!(simulated, report.simulated_reps + report.clip_pieces);
+        let back = real_only(&mixed);
+        let ids = |d: &PairedDataset| d.reps.iter().map(|r| r.info.id.clone()).collect::<Vec<_>>();
+        assert_eq!(ids(&back), ids(&real));
+        assert_eq!(back.header.reps.len(), real.reps.len());
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

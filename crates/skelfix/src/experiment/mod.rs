@@ -53,7 +53,32 @@ pub struct EvalReport {
     pub default_method: String,
     pub split: String,
     pub dataset_fingerprint: String,
+    /// The model the network methods ran.
+    #[serde(default)]
+    pub model: Option<ModelInfo>,
     pub methods: Vec<MethodResult>,
+}
+
+/// What a model is, as far as a tracker's numbers depend on it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelInfo {
+    pub preset: String,
+    /// Network sets averaged by the trackers ([`crate::refine::ensemble`]).
+    pub members: usize,
+    pub views: crate::refine::drnn::Views,
+    /// The data it was trained on.
+    pub dataset_fingerprint: String,
+}
+
+impl ModelInfo {
+    pub fn of(model: &Model) -> ModelInfo {
+        ModelInfo {
+            preset: model.preset.clone(),
+            members: model.n_members(),
+            views: model.views,
+            dataset_fingerprint: model.dataset_fingerprint.clone(),
+        }
+    }
 }
 
 /// Runs `methods` (tracker ids) on `split`.
@@ -82,6 +107,15 @@ pub fn evaluate_at_lag(
     lag: Option<usize>,
     progress: &mut dyn FnMut(&str, usize, usize),
 ) -> Result<EvalReport> {
+    // What would fail to build fails now, before the other methods' minutes are spent.
+    for id in methods {
+        let method = methods::get(id)?;
+        if method.needs_fusion_data() && fusion_data.is_none() {
+            return Err(crate::Error::NeedsFusionData {
+                method: id.to_string(),
+            });
+        }
+    }
     let reps: Vec<_> = ds.split(split).collect();
     // The worst 10% of frames by raw Kinect error, over the whole split.
     let errs: Vec<Vec<Option<f64>>> = reps
@@ -144,6 +178,7 @@ pub fn evaluate_at_lag(
         default_method: methods::DEFAULT_METHOD.to_string(),
         split: split.name().to_string(),
         dataset_fingerprint: ds.fingerprint.clone(),
+        model: Some(ModelInfo::of(model)),
         methods: out,
     })
 }

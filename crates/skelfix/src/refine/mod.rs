@@ -7,6 +7,7 @@
 
 pub mod baselines;
 pub mod drnn;
+pub mod ensemble;
 pub mod file;
 pub mod fusion;
 pub mod guard_bones;

@@ -209,6 +209,7 @@ mod tests {
             default_method: crate::refine::methods::DEFAULT_METHOD.into(),
             split: "test".into(),
             dataset_fingerprint: "abc".into(),
+            model: None,
             methods,
         }
     }

@@ -137,6 +137,17 @@ impl Frame {
         self.states[j.index()] = TrackingState::NotTracked;
     }
     /// Joints with a position in this frame.
+    /// The body mirrored: x negated and left and right joints swapped (an involution).
+    pub fn mirrored_x(&self) -> Frame {
+        let mut fr = *self;
+        for j in JointId::ALL {
+            let m = j.mirror();
+            let p = self.positions[m.index()];
+            fr.positions[j.index()] = Vec3::new(-p.x, p.y, p.z);
+            fr.states[j.index()] = self.states[m.index()];
+        }
+        fr
+    }
     pub fn valid_mask(&self) -> JointMask {
         let mut m = JointMask::EMPTY;
         for j in JointId::ALL {
@@ -225,13 +236,7 @@ impl Sequence {
     /// Mirror the body: negate x and swap left and right joints (fixes a mirrored recording).
     pub fn mirror_x(&mut self) {
         for fr in &mut self.frames {
-            let old = *fr;
-            for j in JointId::ALL {
-                let m = j.mirror();
-                let p = old.positions[m.index()];
-                fr.positions[j.index()] = Vec3::new(-p.x, p.y, p.z);
-                fr.states[j.index()] = old.states[m.index()];
-            }
+            *fr = fr.mirrored_x();
         }
     }
 }

@@ -22,7 +22,7 @@ use crate::metrics::accuracy::{add_joint_errors, mean_error};
 use crate::refine::drnn::{
     CurvePoint, Encoder, JointHold, Model, NetworkConfig, PdrnnRefiner, RootEncoding, TrainedNet,
 };
-use crate::refine::drnn::{NetworkKind, TrainingStop};
+use crate::refine::drnn::{NetworkKind, TrainingStop, Views};
 use crate::refine::fusion::{KalmanFusion, KalmanParams};
 use crate::refine::Refiner;
 use crate::rng::Rng;
@@ -169,7 +169,40 @@ pub struct TrainConfig {
     pub threads: usize,
     /// Windows per chunk of the gradient (memory and summation order).
     pub chunk: usize,
+    /// Members of the model (a deep ensemble, [`crate::refine::ensemble`]): member k, counted
+    /// from one, is trained as member 1 with every network's seed raised by
+    /// [`MEMBER_SEED_STRIDE`] times k - 1. One (the default) trains one network set.
+    #[serde(default = "one_member")]
+    pub members: usize,
+    /// Which training pairs each member sees.
+    #[serde(default)]
+    pub member_data: MemberData,
+    /// How the trackers will present the input to the trained model (recorded in it).
+    #[serde(default)]
+    pub views: Views,
 }
+
+/// Which training pairs the members of a model see.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum MemberData {
+    /// Every member trains on every training pair.
+    #[default]
+    All,
+    /// Members 2, 4, 6, ... train on the real pairs alone (a mixed set's simulated ones left
+    /// out, [`crate::dataset::mix::real_only`]); the others on every pair. The two halves err
+    /// differently (the README's ensemble table).
+    AlternateReal,
+}
+
+fn one_member() -> usize {
+    1
+}
+
+/// How far apart the seeds of consecutive members are (a network's seeds are `seed`,
+/// `seed + 1`, `seed + 2` for pDRNN, vDRNN, vDRNN+).
+pub const MEMBER_SEED_STRIDE: u64 = 10;
 
 impl TrainConfig {
     /// `paper`: 3 x 256 ReLU, recurrence at the middle layer, full-batch L-BFGS (the paper's
@@ -220,7 +253,23 @@ impl TrainConfig {
             // 512 windows a chunk: measured fastest of 128-1024 on this 2-core machine (the
             // activations of a chunk, ~3.7 MB a layer, stay near the 2 MB L2). Changes bits.
             chunk: 512,
+            members: 1,
+            member_data: MemberData::All,
+            // The mirrored view only where it was measured (the shipped recipe; README).
+            views: Views::Plain,
         }
+    }
+
+    /// The configuration of member `k` (1-based): every seed raised by
+    /// [`MEMBER_SEED_STRIDE`] (k - 1), one member.
+    pub fn for_member(&self, k: usize) -> TrainConfig {
+        let mut c = self.clone();
+        let up = MEMBER_SEED_STRIDE * (k.max(1) - 1) as u64;
+        for net in [&mut c.pdrnn, &mut c.vdrnn, &mut c.vdrnnplus] {
+            net.seed += up;
+        }
+        c.members = 1;
+        c
     }
 }
 
@@ -295,6 +344,15 @@ pub fn train_net(
     progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<TrainedNet> {
     let layout = cfg.network.layout()?;
+    // The model file refuses other windows, so a network trained with one could not load.
+    let max = crate::refine::drnn::model::MAX_WINDOW;
+    if !(1..=max).contains(&cfg.window) {
+        return Err(Error::config(
+            "window",
+            cfg.window,
+            format!("{name}: between 1 and {max} frames"),
+        ));
+    }
     let in_dim = cfg.network.input_dim;
     let out_dim = cfg.network.output_dim;
     let in_norm = Normalizer::fit(
@@ -479,7 +537,10 @@ pub fn train(
         preset: cfg.preset.clone(),
         networks: Default::default(),
         kalman: None,
+        members: Vec::new(),
+        views: cfg.views,
     });
+    model.views = cfg.views;
     if model.dataset_fingerprint != ds.fingerprint {
         return Err(Error::model(format!(
             "the existing model was trained on dataset {}, this one is {}: train all networks afresh",

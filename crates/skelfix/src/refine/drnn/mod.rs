@@ -13,7 +13,7 @@ pub mod runner;
 pub mod shipped;
 
 pub use encoding::{Encoder, RootEncoding};
-pub use model::{CurvePoint, Model, NetworkKind, TrainedNet, TrainingStop};
+pub use model::{CurvePoint, Model, NetworkKind, TrainedNet, TrainingStop, Views, MAX_MEMBERS};
 pub use network::{Architecture, Layout, NetworkConfig, Scratch};
 pub use refiners::{JointHold, PdrnnRefiner, VdrnnRefiner};
 pub use runner::NetRunner;

@@ -7,6 +7,10 @@
 //! range, then the raw little-endian data; one F32 tensor per network holding its flat
 //! parameter vector in [`super::Layout`] order).
 //!
+//! A model of several members (a deep ensemble, [`crate::refine::ensemble`]) is a model
+//! directory for its first member whose `model.json` lists the others' subdirectories
+//! (`"members": ["member-2", ...]`), each a model directory of its own without members.
+//!
 //! Loading trusts nothing in either file: shapes are bounded ([`MAX_WINDOW`], [`MAX_WIDTH`],
 //! [`MAX_LAYERS`]) before anything is sized by them, every network reads and writes Kinect pose
 //! vectors ([`crate::skeleton::POSE_DIM`] values), normalisations must match the shape and be
@@ -32,6 +36,13 @@ pub const MAX_WINDOW: usize = 1000;
 pub const MAX_WIDTH: usize = 1 << 14;
 /// Largest number of hidden layers a model file may ask for.
 pub const MAX_LAYERS: usize = 32;
+/// Most members a model may have (each is run on every frame).
+pub const MAX_MEMBERS: usize = 16;
+
+/// The subdirectory of member `k` (1-based; member 1 is the model directory itself).
+pub fn member_dir_name(k: usize) -> String {
+    format!("member-{k}")
+}
 
 /// One point of a training curve.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -155,6 +166,33 @@ pub struct ModelFile {
     /// Kalman fusion noise (Sec. 4.2), fitted on the validation split.
     #[serde(default)]
     pub kalman: Option<crate::refine::fusion::KalmanParams>,
+    /// Subdirectories of members 2, 3, ... ([`member_dir_name`]); none for one network set.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub members: Vec<String>,
+    /// How the trackers present the input to the networks (absent: `plain`).
+    #[serde(default, skip_serializing_if = "Views::is_plain")]
+    pub views: Views,
+}
+
+/// How the trackers present a recording to a model's networks: as it is, or also mirrored
+/// (x negated, left and right swapped) with the mirrored run's output mirrored back and
+/// averaged in: the networks were trained on mirrored copies too, and their two answers err
+/// differently ([`crate::refine::ensemble`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Views {
+    /// The recording as it is.
+    #[default]
+    Plain,
+    /// The recording as it is and mirrored, averaged.
+    PlainAndMirrored,
+}
+
+impl Views {
+    pub fn is_plain(&self) -> bool {
+        *self == Views::Plain
+    }
 }
 
 /// A loaded model directory.
@@ -164,6 +202,13 @@ pub struct Model {
     pub preset: String,
     pub networks: BTreeMap<NetworkKind, TrainedNet>,
     pub kalman: Option<crate::refine::fusion::KalmanParams>,
+    /// Members 2, 3, ... of an ensemble (each without members of its own); empty for one
+    /// network set. The networks above are member 1's: code that runs one network set
+    /// (training, fusion data, benchmarks) runs member 1, the trackers run every member
+    /// ([`crate::refine::ensemble::per_member`]).
+    pub members: Vec<Model>,
+    /// How the trackers present the input to every member.
+    pub views: Views,
 }
 
 impl TrainedNet {
@@ -374,9 +419,25 @@ fn check_entry(e: &NetEntry) -> std::result::Result<(), String> {
 }
 
 impl Model {
-    /// Writes `dir/model.json` and `dir/weights.safetensors`.
+    /// Writes `dir/model.json` and `dir/weights.safetensors`, and each further member into
+    /// its subdirectory ([`member_dir_name`]).
     pub fn save(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        if self.members.len() + 1 > MAX_MEMBERS {
+            return Err(Error::model(format!(
+                "{} members, at most {MAX_MEMBERS}",
+                self.members.len() + 1
+            )));
+        }
+        let mut names = Vec::new();
+        for (i, m) in self.members.iter().enumerate() {
+            if !m.members.is_empty() {
+                return Err(Error::model("a member of a model has members of its own"));
+            }
+            let name = member_dir_name(i + 2);
+            m.save(&dir.join(&name))?;
+            names.push(name);
+        }
         let tensors: Vec<(&str, &[f32])> = self
             .networks
             .iter()
@@ -408,6 +469,8 @@ impl Model {
             preset: self.preset.clone(),
             networks: entries,
             kalman: self.kalman.clone(),
+            members: names,
+            views: self.views,
         };
         let mp = dir.join(MODEL_FILE);
         let text = serde_json::to_string_pretty(&mf)
@@ -415,20 +478,48 @@ impl Model {
         std::fs::write(&mp, text).map_err(|e| Error::io(&mp, e))
     }
 
-    /// Loads a model directory; a different format version, or truncated or corrupt weights,
-    /// is an error naming the file and what is wrong.
+    /// Loads a model directory (with its members); a different format version, or truncated
+    /// or corrupt weights, is an error naming the file and what is wrong.
     pub fn load(dir: &Path) -> Result<Model> {
-        let mp = dir.join(MODEL_FILE);
-        let text = crate::io::read_text(&mp)?;
-        let wp = dir.join(WEIGHTS_FILE);
-        // model.json is checked before the weights are read: its shapes bound what is read.
-        let mf = Self::parse_model_file(&mp, &text)?;
-        let weights = std::fs::read(&wp).map_err(|e| Error::io(&wp, e))?;
-        Self::from_parts(&mp, mf, &wp, &weights)
+        Self::load_with(
+            dir,
+            &|p| std::fs::read(p).map_err(|e| Error::io(p, e)),
+            false,
+        )
     }
 
-    /// In-memory twin of [`Model::load`]: `model.json`'s text and the weights file's bytes, their
-    /// paths only for messages.
+    /// [`Model::load`] with the files' bytes from `read` (the file system, or the files
+    /// embedded in the library); `member` refuses members of members.
+    pub(crate) fn load_with(
+        dir: &Path,
+        read: &dyn Fn(&Path) -> Result<Vec<u8>>,
+        member: bool,
+    ) -> Result<Model> {
+        let mp = dir.join(MODEL_FILE);
+        let text = crate::io::text::decode_text(&mp, read(&mp)?)?;
+        // model.json is checked before the weights are read: its shapes bound what is read.
+        let mf = Self::parse_model_file(&mp, &text)?;
+        if member && !mf.members.is_empty() {
+            return Err(Error::format(
+                &mp,
+                "a member of a model lists members of its own",
+            ));
+        }
+        let names = mf.members.clone();
+        let wp = dir.join(WEIGHTS_FILE);
+        let weights = read(&wp)?;
+        let mut model = Self::from_parts(&mp, mf, &wp, &weights)?;
+        for name in names {
+            model
+                .members
+                .push(Self::load_with(&dir.join(name), read, true)?);
+        }
+        Ok(model)
+    }
+
+    /// In-memory twin of [`Model::load`] for a model of one member: `model.json`'s text and
+    /// the weights file's bytes, their paths only for messages (one that lists members is an
+    /// error: their files were not given).
     pub fn parse(
         model_path: &Path,
         model_json: &str,
@@ -436,7 +527,23 @@ impl Model {
         weights: &[u8],
     ) -> Result<Model> {
         let mf = Self::parse_model_file(model_path, model_json)?;
+        if let Some(first) = mf.members.first() {
+            return Err(Error::format(
+                model_path,
+                format!("lists members ({first} first): load the model directory instead"),
+            ));
+        }
         Self::from_parts(model_path, mf, weights_path, weights)
+    }
+
+    /// Every member: this model's own network set first, then the further members'.
+    pub fn each_member(&self) -> impl Iterator<Item = &Model> {
+        std::iter::once(self).chain(&self.members)
+    }
+
+    /// Members 1 + further ones.
+    pub fn n_members(&self) -> usize {
+        1 + self.members.len()
     }
 
     fn parse_model_file(mp: &Path, text: &str) -> Result<ModelFile> {
@@ -457,6 +564,29 @@ impl Model {
         if let Some(k) = &mf.kalman {
             k.validate()
                 .map_err(|e| Error::format(mp, format!("kalman: {e}")))?;
+        }
+        if mf.members.len() + 1 > MAX_MEMBERS {
+            return Err(Error::format(
+                mp,
+                format!(
+                    "{} members listed, at most {}",
+                    mf.members.len(),
+                    MAX_MEMBERS - 1
+                ),
+            ));
+        }
+        // Only the names the writer gives: a listed path cannot leave the model directory.
+        for (i, name) in mf.members.iter().enumerate() {
+            if *name != member_dir_name(i + 2) {
+                return Err(Error::format(
+                    mp,
+                    format!(
+                        "member {} is listed as {name:?}, expected {:?}",
+                        i + 2,
+                        member_dir_name(i + 2)
+                    ),
+                ));
+            }
         }
         Ok(mf)
     }
@@ -490,6 +620,8 @@ impl Model {
             preset: mf.preset,
             networks,
             kalman: mf.kalman,
+            members: Vec::new(),
+            views: mf.views,
         })
     }
 

@@ -6,21 +6,40 @@ use super::model::Model;
 use crate::Result;
 use std::path::Path;
 
-const MODEL_JSON: &str = include_str!("../../../models/default/model.json");
-const WEIGHTS: &[u8] = include_bytes!("../../../models/default/weights.safetensors");
+/// The shipped model's files, by path relative to [`SHIPPED_DIR`]: member 1's, then each
+/// further member's subdirectory.
+const FILES: &[(&str, &[u8])] = &[
+    (
+        "model.json",
+        include_bytes!("../../../models/default/model.json"),
+    ),
+    (
+        "weights.safetensors",
+        include_bytes!("../../../models/default/weights.safetensors"),
+    ),
+];
 
 /// Where the shipped model's files live in the source tree (for messages).
 pub const SHIPPED_DIR: &str = "crates/skelfix/models/default";
 
 impl Model {
-    /// The shipped model, checked like any model file (format version, shapes, checksums).
+    /// The shipped model, checked like any model directory (format version, shapes,
+    /// checksums, members).
     pub fn shipped() -> Result<Model> {
         let dir = Path::new(SHIPPED_DIR);
-        Model::parse(
-            &dir.join("model.json"),
-            MODEL_JSON,
-            &dir.join("weights.safetensors"),
-            WEIGHTS,
+        Model::load_with(
+            dir,
+            &|p| {
+                let rel = p.strip_prefix(dir).ok().and_then(|r| r.to_str());
+                FILES
+                    .iter()
+                    .find(|(name, _)| Some(*name) == rel)
+                    .map(|(_, bytes)| bytes.to_vec())
+                    .ok_or_else(|| {
+                        crate::Error::format(p, "not among the shipped model's embedded files")
+                    })
+            },
+            false,
         )
     }
 
@@ -40,13 +59,28 @@ mod tests {
     #[test]
     fn the_shipped_model_loads_and_has_every_network_the_guarded_trackers_need() {
         let m = Model::shipped().unwrap();
+        // Member 1 carries every network (the soft-KNN trackers' vDRNN+ among them).
         for net in crate::refine::drnn::NetworkKind::ALL {
             assert!(m.network(net).is_ok(), "{net}");
         }
         assert!(m.kalman.is_some());
-        assert!(
-            WEIGHTS.len() <= 10 << 20,
-            "the shipped weights exceed 10 MB"
+        for member in m.each_member() {
+            assert!(member
+                .network(crate::refine::drnn::NetworkKind::Pdrnn)
+                .is_ok());
+            assert!(member
+                .network(crate::refine::drnn::NetworkKind::Vdrnn)
+                .is_ok());
+            assert!(member.kalman.is_some());
+        }
+        // Every embedded file is read: none is carried in the binary for nothing.
+        let listed = 2 * m.n_members();
+        assert_eq!(
+            FILES.len(),
+            listed,
+            "embedded files against the members listed"
         );
+        let bytes: usize = FILES.iter().map(|(_, b)| b.len()).sum();
+        assert!(bytes <= 12 << 20, "the shipped model's files exceed 12 MB");
     }
 }

@@ -6,6 +6,7 @@ use super::kalman::{DiagonalKalman, KalmanFusion};
 use super::soft_knn::{SoftKnn, SoftKnnConfig};
 use crate::refine::drnn::NetworkKind;
 use crate::refine::drnn::{JointHold, Model, NetRunner, PdrnnRefiner, VdrnnRefiner};
+use crate::refine::ensemble::per_member;
 use crate::refine::Refiner;
 use crate::skeleton::relative::{from_absolute_vector, to_absolute_vector, velocity};
 use crate::skeleton::{Frame, PoseVector, POSE_DIM};
@@ -31,20 +32,23 @@ fn kalman_params(model: &Model) -> Result<super::KalmanParams> {
 /// settings.
 pub type TrackerBuilder = fn(&Model, &FusionData, &SoftKnnConfig) -> Result<Box<dyn Refiner>>;
 
-/// `pdrnn`: pDRNN alone (Sec. 3).
+/// `pdrnn`: pDRNN alone (Sec. 3), averaged over the model's members.
 pub fn pdrnn(model: &Model) -> Result<Box<dyn Refiner>> {
-    Ok(Box::new(PdrnnRefiner::new(
-        model.network(NetworkKind::Pdrnn)?,
-    )?))
+    per_member(model, |m| {
+        Ok(Box::new(PdrnnRefiner::new(m.network(NetworkKind::Pdrnn)?)?))
+    })
 }
 
-/// `kf`: Kalman fusion, pDRNN measurement and vDRNN control (Sec. 4.2).
+/// `kf`: Kalman fusion, pDRNN measurement and vDRNN control (Sec. 4.2), one filter per
+/// member of the model, averaged.
 pub fn kf(model: &Model) -> Result<Box<dyn Refiner>> {
-    Ok(Box::new(KalmanFusion::new(
-        model.network(NetworkKind::Pdrnn)?,
-        model.network(NetworkKind::Vdrnn)?,
-        kalman_params(model)?,
-    )?))
+    per_member(model, |m| {
+        Ok(Box::new(KalmanFusion::new(
+            m.network(NetworkKind::Pdrnn)?,
+            m.network(NetworkKind::Vdrnn)?,
+            kalman_params(m)?,
+        )?))
+    })
 }
 
 fn soft_knn_tracker(

@@ -36,8 +36,12 @@ pub struct FusionRecords {
 }
 
 /// `kf-rts` (lag [`Lag::Whole`]) or `kf-lag` (lag L frames) from the model's networks and
-/// Kalman parameters.
+/// Kalman parameters: one smoother per member of the model, averaged.
 pub fn kf_smoothed(model: &Model, lag: Lag) -> Result<Box<dyn Refiner>> {
+    crate::refine::ensemble::per_member(model, |m| member_smoothed(m, lag))
+}
+
+fn member_smoothed(model: &Model, lag: Lag) -> Result<Box<dyn Refiner>> {
     let params: KalmanParams = model
         .kalman
         .clone()

@@ -1,0 +1,129 @@
+//! A model of several members trains into one directory: member k is member 1's recipe with
+//! every seed raised by the stride, carries its pDRNN, vDRNN and Kalman noise, and loads back
+//! as the model that was trained. A small synthetic paired set; no data needed.
+
+use skelfix::dataset::store::Header;
+use skelfix::dataset::{PairedDataset, PairedRep, RepInfo, Split};
+use skelfix::refine::drnn::{Model, NetworkConfig, NetworkKind};
+use skelfix::rng::Rng;
+use skelfix::skeleton::{JointId, JointMask, Sequence, TrackingState};
+use skelfix::training::drnn::{
+    train, OptimizerConfig, Preset, TrainConfig, Which, MEMBER_SEED_STRIDE,
+};
+use skelfix::training::model_dir::train_into;
+use skelfix::{Frame, Vec3};
+
+fn rep(id: usize, split: Split, rng: &mut Rng) -> PairedRep {
+    let mut kinect = Sequence::new(JointMask::ALL, Default::default());
+    let mut mocap = kinect.clone();
+    let n = 60;
+    for t in 0..n {
+        let (mut fk, mut fm) = (Frame::at(t as f64 / 30.0), Frame::at(t as f64 / 30.0));
+        for (k, j) in JointId::ALL.iter().enumerate() {
+            let p = Vec3::new(
+                0.04 * k as f64 + 0.05 * (0.2 * t as f64 + id as f64).sin(),
+                1.0 + 0.03 * k as f64,
+                2.5,
+            );
+            let noise = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.01;
+            fm.set(*j, p, TrackingState::Tracked);
+            fk.set(
+                *j,
+                p + noise + Vec3::new(0.02, 0.0, 0.0),
+                TrackingState::Tracked,
+            );
+        }
+        kinect.frames.push(fk);
+        mocap.frames.push(fm);
+    }
+    PairedRep {
+        info: RepInfo {
+            id: format!("r{id}"),
+            exercise: 1,
+            subject: id as u32,
+            repetition: 1,
+            split,
+            n_frames: n,
+            time_scale: 1.0,
+            time_offset_s: 0.0,
+            kinect_ape_m: 0.02,
+        },
+        kinect,
+        mocap,
+    }
+}
+
+fn dataset() -> PairedDataset {
+    let mut rng = Rng::new(5);
+    let reps: Vec<PairedRep> = (0..6)
+        .map(|i| {
+            let split = if i < 4 { Split::Train } else { Split::Valid };
+            rep(i, split, &mut rng)
+        })
+        .collect();
+    PairedDataset {
+        header: Header {
+            format_version: 1,
+            joints: JointId::ALL.to_vec(),
+            frame_rate_hz: 30.0,
+            reps: reps.iter().map(|r| r.info.clone()).collect(),
+            config: serde_json::Value::Null,
+        },
+        reps,
+        fingerprint: "synthetic".into(),
+    }
+}
+
+fn small(mut cfg: TrainConfig) -> TrainConfig {
+    for net in [&mut cfg.pdrnn, &mut cfg.vdrnn, &mut cfg.vdrnnplus] {
+        net.network = NetworkConfig {
+            hidden: vec![8, 8, 8],
+            ..net.network.clone()
+        };
+        if let OptimizerConfig::Adam(a) = &mut net.optimizer {
+            a.epochs = 1;
+        }
+    }
+    cfg.augment.copies = 0;
+    cfg
+}
+
+#[test]
+fn members_train_from_raised_seeds_and_load_back_whole() {
+    let ds = dataset();
+    let mut cfg = small(TrainConfig::preset(Preset::Fast));
+    cfg.members = 2;
+    let dir = std::env::temp_dir().join(format!("skelfix-train-members-{}", std::process::id()));
+    let model = train_into(&dir, &ds, &cfg, Which::All, &mut |_| {}).unwrap();
+    assert_eq!(model.n_members(), 2);
+    // Bit for bit, the losses and Kalman noise of model.json included.
+    assert_eq!(Model::load(&dir).unwrap(), model);
+    let second = &model.members[0];
+    assert!(second.network(NetworkKind::VdrnnPlus).is_err());
+    assert!(second.kalman.is_some());
+
+    // Member 2 is what a one-member training from the raised seeds gives.
+    let member_cfg = cfg.for_member(2);
+    assert_eq!(member_cfg.pdrnn.seed, cfg.pdrnn.seed + MEMBER_SEED_STRIDE);
+    let alone = train(&ds, &member_cfg, Which::All, None, &mut |_| {}).unwrap();
+    for kind in [NetworkKind::Pdrnn, NetworkKind::Vdrnn] {
+        assert_eq!(
+            second.network(kind).unwrap().params,
+            alone.network(kind).unwrap().params,
+            "{kind}"
+        );
+        assert_ne!(
+            second.network(kind).unwrap().params,
+            model.network(kind).unwrap().params,
+            "{kind}: member 2 repeats member 1"
+        );
+    }
+    assert_eq!(second.kalman, alone.kalman);
+
+    // An ensemble is trained whole.
+    let e = train_into(&dir, &ds, &cfg, Which::Vdrnn, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("members") && e.contains("--only"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
