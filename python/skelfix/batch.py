@@ -66,8 +66,9 @@ class Settings:
     """What every worker builds its refiner from (put in Ray's object store once)."""
 
     method: str
-    # The model directory's files by name (model.json, weights, fusion data), or None for the
-    # model shipped inside the package, which every worker already has.
+    # The model directory's files by path relative to it (model.json, weights, fusion data,
+    # and a model of several members' member-K/ subdirectories), or None for the model
+    # shipped inside the package, which every worker already has.
     model_files: Optional[Dict[str, bytes]] = None
 
 
@@ -107,7 +108,21 @@ def model_files(model_dir: Optional[str]) -> Optional[Dict[str, bytes]]:
     d = Path(model_dir)
     if not d.is_dir():
         raise SystemExit(f"--model {model_dir}: not a directory")
-    return {p.name: p.read_bytes() for p in d.iterdir() if p.is_file()}
+    return {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+def unpack_model(files: Dict[str, bytes]) -> str:
+    """Writes model_files' files into a private temporary folder (its subfolders too); a name
+    that would land outside it is refused."""
+    d = tempfile.mkdtemp(prefix="skelfix-model-")
+    root = Path(d).resolve()
+    for name, data in files.items():
+        target = Path(d, name)
+        if root not in target.resolve().parents:
+            raise ValueError(f"model file {name!r} lies outside the model directory")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(data)
+    return d
 
 
 def build_refiner(settings: Settings) -> "skelfix.Refiner":
@@ -115,10 +130,7 @@ def build_refiner(settings: Settings) -> "skelfix.Refiner":
     private temporary folder first."""
     if settings.model_files is None:
         return skelfix.Refiner(settings.method)
-    d = tempfile.mkdtemp(prefix="skelfix-model-")
-    for name, data in settings.model_files.items():
-        Path(d, name).write_bytes(data)
-    return skelfix.Refiner(settings.method, model=d)
+    return skelfix.Refiner(settings.method, model=unpack_model(settings.model_files))
 
 
 def refine_file(refiner: "skelfix.Refiner", job: Job) -> Outcome:

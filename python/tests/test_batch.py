@@ -69,3 +69,23 @@ def test_ray_engine_equals_the_cli(cli, folder, tmp_path):
     assert summary["engine"] == "ray" and summary["files"] == len(list(folder.glob("*.csv"))) - 1
     assert summary["frames_per_s"] > 0
     check_against_cli(cli, folder, out, tmp_path, "kalman-cv")
+
+
+def test_a_model_directory_of_members_reaches_the_workers_whole(tmp_path):
+    """A model of several members keeps its member-K/ subfolders on the way to a worker, and
+    a file name that would leave the unpacked folder is refused."""
+    from pathlib import Path
+
+    from skelfix.batch import model_files, unpack_model
+
+    src = tmp_path / "model"
+    (src / "member-2").mkdir(parents=True)
+    (src / "model.json").write_bytes(b"first")
+    (src / "member-2" / "model.json").write_bytes(b"second")
+    files = model_files(str(src))
+    assert files == {"member-2/model.json": b"second", "model.json": b"first"}
+    d = Path(unpack_model(files))
+    assert (d / "member-2" / "model.json").read_bytes() == b"second"
+    assert (d / "model.json").read_bytes() == b"first"
+    with pytest.raises(ValueError, match="outside"):
+        unpack_model({"../escape.json": b"x"})
