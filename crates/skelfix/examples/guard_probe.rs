@@ -177,6 +177,20 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             },
         ),
         (
+            "follow .5",
+            GuardConfig {
+                correction_follow: 0.5,
+                ..d()
+            },
+        ),
+        (
+            "follow 1",
+            GuardConfig {
+                correction_follow: 1.0,
+                ..d()
+            },
+        ),
+        (
             "local",
             GuardConfig {
                 bone_pass: BonePass::Local,
