@@ -204,6 +204,10 @@ fn one_member() -> usize {
 /// `seed + 1`, `seed + 2` for pDRNN, vDRNN, vDRNN+).
 pub const MEMBER_SEED_STRIDE: u64 = 10;
 
+/// Members of the `shipped` preset: measured on UI-PRMD's test subjects, the README's
+/// ensemble table.
+pub const SHIPPED_MEMBERS: usize = 4;
+
 impl TrainConfig {
     /// `paper`: 3 x 256 ReLU, recurrence at the middle layer, full-batch L-BFGS (the paper's
     /// method), early stopping on validation, and a fixed iteration budget per network
@@ -253,10 +257,22 @@ impl TrainConfig {
             // 512 windows a chunk: measured fastest of 128-1024 on this 2-core machine (the
             // activations of a chunk, ~3.7 MB a layer, stay near the 2 MB L2). Changes bits.
             chunk: 512,
-            members: 1,
-            member_data: MemberData::All,
+            members: if preset == Preset::Shipped {
+                SHIPPED_MEMBERS
+            } else {
+                1
+            },
+            member_data: if preset == Preset::Shipped {
+                MemberData::AlternateReal
+            } else {
+                MemberData::All
+            },
             // The mirrored view only where it was measured (the shipped recipe; README).
-            views: Views::Plain,
+            views: if preset == Preset::Shipped {
+                Views::PlainAndMirrored
+            } else {
+                Views::Plain
+            },
         }
     }
 

@@ -17,6 +17,30 @@ const FILES: &[(&str, &[u8])] = &[
         "weights.safetensors",
         include_bytes!("../../../models/default/weights.safetensors"),
     ),
+    (
+        "member-2/model.json",
+        include_bytes!("../../../models/default/member-2/model.json"),
+    ),
+    (
+        "member-2/weights.safetensors",
+        include_bytes!("../../../models/default/member-2/weights.safetensors"),
+    ),
+    (
+        "member-3/model.json",
+        include_bytes!("../../../models/default/member-3/model.json"),
+    ),
+    (
+        "member-3/weights.safetensors",
+        include_bytes!("../../../models/default/member-3/weights.safetensors"),
+    ),
+    (
+        "member-4/model.json",
+        include_bytes!("../../../models/default/member-4/model.json"),
+    ),
+    (
+        "member-4/weights.safetensors",
+        include_bytes!("../../../models/default/member-4/weights.safetensors"),
+    ),
 ];
 
 /// Where the shipped model's files live in the source tree (for messages).
@@ -64,6 +88,8 @@ mod tests {
             assert!(m.network(net).is_ok(), "{net}");
         }
         assert!(m.kalman.is_some());
+        assert_eq!(m.n_members(), 4);
+        assert_eq!(m.views, crate::refine::drnn::Views::PlainAndMirrored);
         for member in m.each_member() {
             assert!(member
                 .network(crate::refine::drnn::NetworkKind::Pdrnn)
