@@ -127,3 +127,51 @@ fn members_train_from_raised_seeds_and_load_back_whole() {
     assert!(e.contains("members") && e.contains("--only"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn eval_names_the_model_of_members_and_refuses_what_it_cannot_build_first() {
+    use skelfix::experiment::evaluate;
+    use skelfix::refine::fusion::SoftKnnConfig;
+    let ds = dataset();
+    let mut cfg = small(TrainConfig::preset(Preset::Fast));
+    cfg.members = 2;
+    cfg.views = skelfix::refine::drnn::Views::PlainAndMirrored;
+    let model = train(&ds, &cfg.for_member(1), Which::All, None, &mut |_| {}).unwrap();
+    let mut model = Model {
+        views: cfg.views,
+        ..model
+    };
+    model
+        .members
+        .push(train(&ds, &cfg.for_member(2), Which::All, None, &mut |_| {}).unwrap());
+    let knn = SoftKnnConfig::default();
+    let mut ran = Vec::new();
+    // sknn needs fusion data, which is not given: refused before kinect and kf run.
+    let e = evaluate(
+        &ds,
+        &model,
+        None,
+        &["kinect", "kf", "sknn"],
+        Split::Valid,
+        &knn,
+        &mut |m, _, _| ran.push(m.to_string()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("sknn"), "{e}");
+    assert!(ran.is_empty(), "ran {ran:?} before refusing");
+    let r = evaluate(
+        &ds,
+        &model,
+        None,
+        &["kinect", "kf"],
+        Split::Valid,
+        &knn,
+        &mut |_, _, _| {},
+    )
+    .unwrap();
+    let info = r.model.unwrap();
+    assert_eq!(info.members, 2);
+    assert_eq!(info.views, skelfix::refine::drnn::Views::PlainAndMirrored);
+    assert_eq!(info.dataset_fingerprint, "synthetic");
+}
