@@ -118,8 +118,11 @@ fn refiners() -> Vec<Box<dyn Refiner>> {
     for m in methods::of_family(MethodFamily::Raw).chain(methods::of_family(MethodFamily::Paper)) {
         v.push(m.build(inputs).unwrap().refiner);
     }
-    // The causal trackers of a model of members (their means).
-    let members = members_model(2);
+    // The causal trackers of a model of members in both views (their means).
+    let members = Model {
+        views: skelfix::refine::drnn::Views::PlainAndMirrored,
+        ..members_model(2)
+    };
     for id in ["pdrnn", "kf", "kf-guarded"] {
         let inputs = BuildInputs {
             model: Some(&members),

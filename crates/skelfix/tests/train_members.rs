@@ -125,6 +125,28 @@ fn members_train_from_raised_seeds_and_load_back_whole() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("members") && e.contains("--only"), "{e}");
+    // One network of one member would drop the others from the file: refused too.
+    let one = TrainConfig {
+        members: 1,
+        ..cfg.clone()
+    };
+    let e = train_into(&dir, &ds, &one, Which::Vdrnn, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("2 members"), "{e}");
+    assert_eq!(Model::load(&dir).unwrap().n_members(), 2);
+    // Alternating real pairs on a set without simulated ones would give no member other data.
+    let alt = TrainConfig {
+        member_data: skelfix::training::drnn::MemberData::AlternateReal,
+        ..cfg.clone()
+    };
+    let e = train_into(&dir.join("alt"), &ds, &alt, Which::All, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("alternate-real") && e.contains("4 real training repetitions of 4"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

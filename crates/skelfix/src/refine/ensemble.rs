@@ -18,7 +18,7 @@
 use super::{Lag, Refiner};
 use crate::refine::drnn::{Model, Views};
 use crate::skeleton::Frame;
-use crate::Result;
+use crate::{Error, Result};
 use std::collections::VecDeque;
 
 /// `build` applied to each member of `model`, in each of the model's [`Views`]; the one
@@ -74,14 +74,14 @@ impl Refiner for Mirrored {
         self.inner.lag()
     }
     fn push(&mut self, frame: &Frame, out: &mut Vec<Frame>) -> Result<()> {
-        self.inner.push(&frame.mirrored_x(), &mut self.scratch)?;
+        let r = self.inner.push(&frame.mirrored_x(), &mut self.scratch);
         self.mirror_back(out);
-        Ok(())
+        r
     }
     fn flush(&mut self, out: &mut Vec<Frame>) -> Result<()> {
-        self.inner.flush(&mut self.scratch)?;
+        let r = self.inner.flush(&mut self.scratch);
         self.mirror_back(out);
-        Ok(())
+        r
     }
 }
 
@@ -91,6 +91,8 @@ pub struct MemberMean {
     /// Frames each member has given back that the others have not yet.
     ready: Vec<VecDeque<Frame>>,
     scratch: Vec<Frame>,
+    /// Frames given back since the last reset (for messages).
+    released: usize,
 }
 
 impl MemberMean {
@@ -101,19 +103,66 @@ impl MemberMean {
             ready: members.iter().map(|_| VecDeque::new()).collect(),
             members,
             scratch: Vec::new(),
+            released: 0,
         }
     }
 
-    /// Averages the frames every member has given back, in order, onto `out`.
-    fn release(&mut self, out: &mut Vec<Frame>) {
+    /// Averages the frames every member has given back, in order, onto `out`; members that
+    /// give back frames of different times are out of step, an error naming both times.
+    fn release(&mut self, out: &mut Vec<Frame>) -> Result<()> {
         while self.ready.iter().all(|q| !q.is_empty()) {
-            let frames: Vec<Frame> = self
-                .ready
-                .iter_mut()
-                .filter_map(|q| q.pop_front())
-                .collect();
-            out.push(mean_frame(&frames));
+            self.scratch.clear();
+            self.scratch
+                .extend(self.ready.iter_mut().filter_map(|q| q.pop_front()));
+            let t = self.scratch[0].time;
+            if let Some(g) = self
+                .scratch
+                .iter()
+                .find(|g| g.time.to_bits() != t.to_bits())
+            {
+                return Err(Error::Sequence {
+                    frame: self.released,
+                    joint: None,
+                    message: format!(
+                        "{}: its members gave frames of {t} s and {} s back together",
+                        self.members[0].name(),
+                        g.time
+                    ),
+                });
+            }
+            out.push(mean_frame(&self.scratch));
+            self.released += 1;
         }
+        Ok(())
+    }
+
+    fn push_all(&mut self, frame: &Frame, out: &mut Vec<Frame>) -> Result<()> {
+        for (m, q) in self.members.iter_mut().zip(&mut self.ready) {
+            self.scratch.clear();
+            m.push(frame, &mut self.scratch)?;
+            q.extend(self.scratch.drain(..));
+        }
+        self.release(out)
+    }
+
+    fn flush_all(&mut self, out: &mut Vec<Frame>) -> Result<()> {
+        for (m, q) in self.members.iter_mut().zip(&mut self.ready) {
+            self.scratch.clear();
+            m.flush(&mut self.scratch)?;
+            q.extend(self.scratch.drain(..));
+        }
+        self.release(out)?;
+        if let Some(n) = self.ready.iter().map(|q| q.len()).find(|n| *n > 0) {
+            return Err(Error::Sequence {
+                frame: self.released,
+                joint: None,
+                message: format!(
+                    "{}: a member gave {n} frames more than another",
+                    self.members[0].name()
+                ),
+            });
+        }
+        Ok(())
     }
 }
 
@@ -149,12 +198,18 @@ impl Refiner for MemberMean {
         for q in &mut self.ready {
             q.clear();
         }
+        self.released = 0;
     }
     fn step(&mut self, frame: &Frame) -> Result<Frame> {
         self.scratch.clear();
-        for m in &mut self.members {
-            let f = m.step(frame)?;
-            self.scratch.push(f);
+        for k in 0..self.members.len() {
+            match self.members[k].step(frame) {
+                Ok(f) => self.scratch.push(f),
+                Err(e) => {
+                    self.reset();
+                    return Err(e);
+                }
+            }
         }
         Ok(mean_frame(&self.scratch))
     }
@@ -162,25 +217,17 @@ impl Refiner for MemberMean {
         self.members[0].lag()
     }
     fn push(&mut self, frame: &Frame, out: &mut Vec<Frame>) -> Result<()> {
-        for (m, q) in self.members.iter_mut().zip(&mut self.ready) {
-            self.scratch.clear();
-            m.push(frame, &mut self.scratch)?;
-            q.extend(self.scratch.drain(..));
+        // A member that failed leaves the others a frame ahead: start every member afresh.
+        let r = self.push_all(frame, out);
+        if r.is_err() {
+            self.reset();
         }
-        self.release(out);
-        Ok(())
+        r
     }
     fn flush(&mut self, out: &mut Vec<Frame>) -> Result<()> {
-        for (m, q) in self.members.iter_mut().zip(&mut self.ready) {
-            self.scratch.clear();
-            m.flush(&mut self.scratch)?;
-            q.extend(self.scratch.drain(..));
-        }
-        self.release(out);
-        // Members that gave back different numbers of frames leave some unmatched; they are
-        // dropped with the rest of the state, and the caller's frame check names the method.
+        let r = self.flush_all(out);
         self.reset();
-        Ok(())
+        r
     }
 }
 
@@ -290,6 +337,58 @@ mod tests {
         let f = seq.frames[7];
         assert_eq!(f.mirrored_x().mirrored_x(), f);
         assert_ne!(f.mirrored_x(), f);
+    }
+
+    /// A causal filter that gives frame `skip` nothing back (a member out of step).
+    struct Skipper {
+        inner: Box<dyn Refiner>,
+        seen: usize,
+        skip: usize,
+    }
+
+    impl Refiner for Skipper {
+        fn name(&self) -> &str {
+            "skipper"
+        }
+        fn reset(&mut self) {
+            self.inner.reset();
+            self.seen = 0;
+        }
+        fn step(&mut self, frame: &Frame) -> Result<Frame> {
+            self.inner.step(frame)
+        }
+        fn push(&mut self, frame: &Frame, out: &mut Vec<Frame>) -> Result<()> {
+            self.seen += 1;
+            let f = self.inner.step(frame)?;
+            if self.seen - 1 != self.skip {
+                out.push(f);
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn members_out_of_step_are_an_error_and_leave_nothing_behind() {
+        let seq = wobbly(20);
+        let skipper = Box::new(Skipper {
+            inner: cv(),
+            seen: 0,
+            skip: 2,
+        });
+        let mut mean = MemberMean::new(vec![cv(), skipper]);
+        let e = run(&mut mean, &seq).unwrap_err().to_string();
+        assert!(e.contains("kalman-cv") && e.contains("frame 2"), "{e}");
+        // Nothing is held after the error: the next recording starts afresh.
+        assert!(mean.ready.iter().all(|q| q.is_empty()) && mean.released == 0);
+        let mut mean = MemberMean::new(vec![cv(), cv()]);
+        let mut out = Vec::new();
+        for f in &seq.frames[..5] {
+            mean.push(f, &mut out).unwrap();
+        }
+        mean.ready[0].push_back(seq.frames[9]);
+        let e = mean.flush(&mut out).unwrap_err().to_string();
+        assert!(e.contains("1 frames more"), "{e}");
+        assert!(mean.ready.iter().all(|q| q.is_empty()));
     }
 
     #[test]

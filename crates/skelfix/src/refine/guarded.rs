@@ -24,9 +24,9 @@
 //!    `still_speed_m_per_s`. The weights change slowly: a fast change of `w` would itself move
 //!    the joint by `Δw |L - S|`. And a correction may change per step by at most
 //!    `correction_follow |ΔS| + correction_drift dt` (follow 0.7: 70% of what the joint
-//!    itself moved): the networks' correction of a standing leg changes whenever the arms move (a still ankle
-//!    moved 5.9 mm more than raw on the Kinect v1 recordings without this bound, 1.1 mm with
-//!    it and the relaxed bone pass). While a joint's averaged speed is below
+//!    itself moved): the networks' correction of a standing leg changes whenever the arms
+//!    move (a still ankle moved 5.9 mm more than raw on the Kinect v1 recordings without this
+//!    bound, 1.1 mm with it and the relaxed bone pass). While a joint's averaged speed is below
 //!    `follow_velocity_below_m_per_s` (0.08 m/s), `|ΔS|/dt` is the norm of its velocity
 //!    averaged over `follow_velocity_time_s` (0.3 s): a noisy still joint's frame-to-frame
 //!    displacements point every way and cancel there, so its path length, which the jitter

@@ -136,7 +136,6 @@ impl Frame {
         self.positions[j.index()] = Vec3::ZERO;
         self.states[j.index()] = TrackingState::NotTracked;
     }
-    /// Joints with a position in this frame.
     /// The body mirrored: x negated and left and right joints swapped (an involution).
     pub fn mirrored_x(&self) -> Frame {
         let mut fr = *self;
@@ -148,6 +147,7 @@ impl Frame {
         }
         fr
     }
+    /// Joints with a position in this frame.
     pub fn valid_mask(&self) -> JointMask {
         let mut m = JointMask::EMPTY;
         for j in JointId::ALL {

@@ -556,7 +556,6 @@ pub fn train(
         members: Vec::new(),
         views: cfg.views,
     });
-    model.views = cfg.views;
     if model.dataset_fingerprint != ds.fingerprint {
         return Err(Error::model(format!(
             "the existing model was trained on dataset {}, this one is {}: train all networks afresh",

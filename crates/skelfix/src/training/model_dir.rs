@@ -32,17 +32,26 @@ pub fn train_into(
         return Err(Error::config(
             "members",
             cfg.members,
-            "a model of several members is trained whole: drop --only, or train one member",
+            "a model of several members is trained whole: drop --only, or pass --members 1",
         ));
     }
     let existing = match which {
         Which::All | Which::Pdrnn => None,
         Which::Vdrnn | Which::VdrnnPlus => Some(Model::load(dir)?),
     };
-    let mut model = train(ds, &cfg.for_member(1), which, existing, progress)?;
-    model.members.clear();
+    // Retraining one network of one member would drop the others from the model file.
+    if let Some(m) = existing.as_ref().filter(|m| !m.members.is_empty()) {
+        return Err(Error::model(format!(
+            "the model in {} has {} members: a model of several members is trained whole (drop --only)",
+            dir.display(),
+            m.n_members()
+        )));
+    }
+    // Checked before anything trains.
     let real = (cfg.member_data == MemberData::AlternateReal && cfg.members > 1)
-        .then(|| crate::dataset::mix::real_only(ds));
+        .then(|| alternate_real(ds))
+        .transpose()?;
+    let mut model = train(ds, &cfg.for_member(1), which, existing, progress)?;
     for k in 2..=cfg.members {
         let data = match &real {
             Some(r) if k % 2 == 0 => r,
@@ -80,4 +89,25 @@ fn train_member(
         m.network(NetworkKind::Vdrnn)?,
     )?);
     Ok(m)
+}
+
+/// The real pairs of a mixed set for `--member-data alternate-real`; a set without simulated
+/// training pairs, or without real ones, would not give the members different data.
+fn alternate_real(ds: &PairedDataset) -> Result<PairedDataset> {
+    let real = crate::dataset::mix::real_only(ds);
+    let (all, kept) = (
+        ds.split(Split::Train).count(),
+        real.split(Split::Train).count(),
+    );
+    if kept == all || kept == 0 {
+        return Err(Error::config(
+            "member_data",
+            "alternate-real",
+            format!(
+                "dataset {} has {kept} real training repetitions of {all}: members 2, 4, ... would not see other pairs; use a mixed set (`skelfix dataset mix`) or --member-data all",
+                ds.fingerprint
+            ),
+        ));
+    }
+    Ok(real)
 }
