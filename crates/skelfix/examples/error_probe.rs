@@ -136,6 +136,18 @@ fn evaluate(outputs: &[((u32, u32), &Sequence, Sequence)]) -> Stats {
     s
 }
 
+/// One row: the name, APE and AJE, and the oracles' APE (mm).
+fn print_row(name: &str, s: &Stats) {
+    println!(
+        "{name:<28} APE {:>6.1} AJE {:.5}  rep-offset oracle {:>6.1}  recording {:>6.1}  subject-offset oracle {:>6.1}",
+        mm(s.ape),
+        s.aje,
+        mm(s.rep_oracle),
+        mm(s.recording_oracle),
+        mm(s.subject_oracle)
+    );
+}
+
 fn mm((sum, n): (f64, usize)) -> f64 {
     1e3 * sum / n.max(1) as f64
 }
@@ -157,15 +169,7 @@ fn main() -> skelfix::Result<()> {
         })
         .collect();
     let k = evaluate(&kinect);
-    println!(
-        "{:<28} APE {:>6.1} AJE {:.5}  rep-offset oracle {:>6.1}  recording {:>6.1}  subject-offset oracle {:>6.1}",
-        "kinect",
-        mm(k.ape),
-        k.aje,
-        mm(k.rep_oracle),
-        mm(k.recording_oracle),
-        mm(k.subject_oracle)
-    );
+    print_row("kinect", &k);
     for m in &args[2..] {
         let model = if m == "shipped" {
             Model::shipped()?
@@ -230,15 +234,7 @@ fn main() -> skelfix::Result<()> {
             .map(|(r, o)| ((r.info.subject, r.info.exercise), &r.mocap, o.clone()))
             .collect();
         let s = evaluate(&rows);
-        println!(
-            "{:<28} APE {:>6.1} AJE {:.5}  rep-offset oracle {:>6.1}  recording {:>6.1}  subject-offset oracle {:>6.1}",
-            m,
-            mm(s.ape),
-            s.aje,
-            mm(s.rep_oracle),
-            mm(s.recording_oracle),
-            mm(s.subject_oracle)
-        );
+        print_row(m, &s);
         runs.push(outs);
     }
     if runs.len() > 1 {
@@ -263,15 +259,7 @@ fn main() -> skelfix::Result<()> {
             .map(|(r, o)| ((r.info.subject, r.info.exercise), &r.mocap, o.clone()))
             .collect();
         let s = evaluate(&rows);
-        println!(
-            "{:<28} APE {:>6.1} AJE {:.5}  rep-offset oracle {:>6.1}  recording {:>6.1}  subject-offset oracle {:>6.1}",
-            format!("mean of {}", runs.len()),
-            mm(s.ape),
-            s.aje,
-            mm(s.rep_oracle),
-            mm(s.recording_oracle),
-            mm(s.subject_oracle)
-        );
+        print_row(&format!("mean of {}", runs.len()), &s);
     }
     Ok(())
 }
