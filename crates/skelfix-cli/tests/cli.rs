@@ -2,12 +2,9 @@
 
 mod browser;
 
+mod common;
+use common::bin;
 use std::path::PathBuf;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_skelfix"))
-}
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("skelfix-cli-{name}-{}", std::process::id()));
@@ -477,14 +474,7 @@ fn calibrate_raw_fits_a_still_recordings_jitter() {
     use std::fmt::Write;
     let dir = tmp("calibrate-raw");
     let mut rng = skelfix::rng::Rng::new(4);
-    const JOINTS: [&str; 6] = [
-        "SpineBase",
-        "SpineMid",
-        "Neck",
-        "Head",
-        "ShoulderLeft",
-        "ElbowLeft",
-    ];
+    const JOINTS: [&str; 6] = common::K2;
     let mut s = String::from("time");
     for n in JOINTS {
         write!(s, ",{n}_x,{n}_y,{n}_z,{n}_state").unwrap();

@@ -201,22 +201,19 @@ pub fn refine_recording(
             // The working clock stops at its last tick, up to one working frame before the
             // input's last time: input frames past it keep the last refined correction (refined
             // minus working input), added to their own positions, instead of being lost.
+            // A joint the input lacked in a frame stays lacking there.
             let last = out.frames.last().zip(working.frames.last());
             for (b, f) in back.frames.iter_mut().zip(&seq.frames) {
-                let Some((o, w)) = last.filter(|(o, _)| f.time > o.time) else {
-                    continue;
-                };
+                let past_end = last.filter(|(o, _)| f.time > o.time);
                 for j in crate::JointId::ALL {
-                    if let (Some(p), Some(q), Some(r)) = (f.get(j), o.get(j), w.get(j)) {
-                        b.set(j, p + (q - r), f.state(j));
-                    }
-                }
-            }
-            // A joint the input lacked in a frame stays lacking there.
-            for (b, f) in back.frames.iter_mut().zip(&seq.frames) {
-                for j in crate::JointId::ALL {
-                    if !f.state(j).has_position() {
-                        b.clear(j);
+                    match (f.get(j), past_end) {
+                        (None, _) => b.clear(j),
+                        (Some(p), Some((o, w))) => {
+                            if let (Some(q), Some(r)) = (o.get(j), w.get(j)) {
+                                b.set(j, p + (q - r), f.state(j));
+                            }
+                        }
+                        (Some(_), None) => {}
                     }
                 }
             }

@@ -45,6 +45,41 @@ pub fn tick_label(v: f64, step: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// The spacing of evenly spaced ticks (1 for fewer than two).
+fn tick_step(t: &[f64]) -> f64 {
+    if t.len() > 1 {
+        t[1] - t[0]
+    } else {
+        1.0
+    }
+}
+
+/// Vertical grid lines at the x ticks `xt` (placed by `sx`) from `y0` to `y1`, labelled
+/// below `y0`.
+fn x_grid(c: &mut Canvas, xt: &[f64], sx: impl Fn(f64) -> f64, y0: f64, y1: f64) {
+    let step = tick_step(xt);
+    for t in xt {
+        c.line(vec![(sx(*t), y0), (sx(*t), y1)], Color::LIGHT, 1.0);
+        c.text(
+            sx(*t),
+            y0 + 14.0,
+            &tick_label(*t, step),
+            11.0,
+            Anchor::Middle,
+        );
+    }
+}
+
+/// Horizontal grid lines at the y ticks `yt` (placed by `sy`) from `x0` to `x1`, labelled
+/// left of `x0`.
+fn y_grid(c: &mut Canvas, yt: &[f64], sy: impl Fn(f64) -> f64, x0: f64, x1: f64) {
+    let step = tick_step(yt);
+    for t in yt {
+        c.line(vec![(x0, sy(*t)), (x1, sy(*t))], Color::LIGHT, 1.0);
+        c.text(x0 - 6.0, sy(*t), &tick_label(*t, step), 11.0, Anchor::End);
+    }
+}
+
 fn legend(c: &mut Canvas, x: f64, y: f64, items: &[(String, Color)]) {
     for (k, (name, color)) in items.iter().enumerate() {
         let yy = y + 18.0 * k as f64;
@@ -225,17 +260,7 @@ pub fn pareto(title: &str, x_label: &str, y_label: &str, points: &[Point], log_y
     let xt = ticks((xmin * 0.9).max(0.0), xmax * 1.05, 8);
     let (xa, xb) = (xt[0], *xt.last().unwrap_or(&1.0));
     let sx = |v: f64| x0 + (x1 - x0) * (v - xa) / (xb - xa).max(1e-12);
-    let xstep = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
-    for t in &xt {
-        c.line(vec![(sx(*t), y0), (sx(*t), y1)], Color::LIGHT, 1.0);
-        c.text(
-            sx(*t),
-            y0 + 14.0,
-            &tick_label(*t, xstep),
-            11.0,
-            Anchor::Middle,
-        );
-    }
+    x_grid(&mut c, &xt, sx, y0, y1);
     let (ymin, ymax) = (
         ys.iter().fold(f64::INFINITY, |m, v| m.min(*v)),
         ys.iter().fold(0.0f64, |m, v| m.max(*v)),
@@ -265,12 +290,7 @@ pub fn pareto(title: &str, x_label: &str, y_label: &str, points: &[Point], log_y
             }
         }
     } else {
-        let yt = ticks(0.0, hi, 6);
-        let ystep = if yt.len() > 1 { yt[1] - yt[0] } else { 1.0 };
-        for t in &yt {
-            c.line(vec![(x0, sy(*t)), (x1, sy(*t))], Color::LIGHT, 1.0);
-            c.text(x0 - 6.0, sy(*t), &tick_label(*t, ystep), 11.0, Anchor::End);
-        }
+        y_grid(&mut c, &ticks(0.0, hi, 6), sy, x0, x1);
     }
     c.line(vec![(x0, y1), (x0, y0), (x1, y0)], Color::BLACK, 1.0);
     c.text((x0 + x1) / 2.0, y0 + 40.0, x_label, 13.0, Anchor::Middle);
@@ -425,7 +445,6 @@ pub fn line_panels(title: &str, x_label: &str, xs: &[f64], panels: &[LinePanel])
         6,
     );
     let (xa, xb) = (xt[0], *xt.last().unwrap_or(&1.0));
-    let xstep = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
     for (p, panel) in panels.iter().enumerate() {
         let left = panel_w * p as f64;
         let (x0, x1, y0, y1) = (left + 80.0, left + panel_w - 20.0, height - 70.0, 50.0);
@@ -447,24 +466,10 @@ pub fn line_panels(title: &str, x_label: &str, xs: &[f64], panels: &[LinePanel])
         } else {
             (0.0, 1.0)
         };
-        let yt = ticks(lo, hi, 6);
-        let ystep = if yt.len() > 1 { yt[1] - yt[0] } else { 1.0 };
         let sx = |v: f64| x0 + (x1 - x0) * (v - xa) / (xb - xa).max(1e-12);
         let sy = |v: f64| y0 + (y1 - y0) * (v - lo) / (hi - lo);
-        for t in &yt {
-            c.line(vec![(x0, sy(*t)), (x1, sy(*t))], Color::LIGHT, 1.0);
-            c.text(x0 - 6.0, sy(*t), &tick_label(*t, ystep), 11.0, Anchor::End);
-        }
-        for t in &xt {
-            c.line(vec![(sx(*t), y0), (sx(*t), y1)], Color::LIGHT, 1.0);
-            c.text(
-                sx(*t),
-                y0 + 14.0,
-                &tick_label(*t, xstep),
-                11.0,
-                Anchor::Middle,
-            );
-        }
+        y_grid(&mut c, &ticks(lo, hi, 6), sy, x0, x1);
+        x_grid(&mut c, &xt, sx, y0, y1);
         c.line(vec![(x0, y1), (x0, y0), (x1, y0)], Color::BLACK, 1.0);
         c.text((x0 + x1) / 2.0, y0 + 40.0, x_label, 13.0, Anchor::Middle);
         c.vtext(left + 20.0, (y0 + y1) / 2.0, &panel.y_label, 13.0);

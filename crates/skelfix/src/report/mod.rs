@@ -214,6 +214,19 @@ mod tests {
         }
     }
 
+    /// A report of raw Kinect alone with `sections`, written into a fresh folder named after
+    /// `name`; the folder and the files written.
+    fn write_raw_only(
+        name: &str,
+        sections: Sections<'_>,
+    ) -> (std::path::PathBuf, Vec<std::path::PathBuf>) {
+        let report = report_of(vec![method("kinect", 0.05, 0.006)]);
+        let dir =
+            std::env::temp_dir().join(format!("skelfix-report-{name}-{}", std::process::id()));
+        let files = write(&dir, &report, &Provenance::default(), &[], sections).unwrap();
+        (dir, files)
+    }
+
     fn method(name: &str, ape: f64, aje: f64) -> MethodResult {
         let mut metrics = Accumulator::default().finish();
         metrics.ape_m = ape;
@@ -347,19 +360,13 @@ mod tests {
             refined: seq(0.01),
             mocap: seq(0.0),
         };
-        let report = report_of(vec![method("kinect", 0.05, 0.006)]);
-        let dir = std::env::temp_dir().join(format!("skelfix-report-clip-{}", std::process::id()));
-        let files = write(
-            &dir,
-            &report,
-            &Provenance::default(),
-            &[],
+        let (dir, files) = write_raw_only(
+            "clip",
             Sections {
                 clip: Some(&clip),
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         assert!(files.contains(&dir.join(VIEWER_FILE)));
         let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
         assert!(html.contains("<iframe src=\"viewer.html\""), "embedded");
@@ -410,19 +417,13 @@ mod tests {
                 },
             ],
         };
-        let report = report_of(vec![method("kinect", 0.05, 0.006)]);
-        let dir = std::env::temp_dir().join(format!("skelfix-report-lag-{}", std::process::id()));
-        let files = write(
-            &dir,
-            &report,
-            &Provenance::default(),
-            &[],
+        let (dir, files) = write_raw_only(
+            "lag",
             Sections {
                 lag_curve: Some(&curve),
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         let png = dir.join("figures/lag_curve.png");
         assert!(files.contains(&png) && files.contains(&dir.join("figures/lag_curve.svg")));
         check_png(&std::fs::read(&png).unwrap(), "lag_curve.png");
