@@ -75,6 +75,14 @@ pub struct TrainArgs {
     /// averaged; the shipped preset's default, the others' `plain`).
     #[arg(long, value_enum)]
     pub views: Option<Views>,
+    /// Leave out the real training and validation pairs of every subject whose Kinect-to-mocap
+    /// time maps stretch by more than this in the median (|a - 1|: a session whose clocks
+    /// disagree; fast and shipped: 0.1, paper: none; README, "Training pairs").
+    #[arg(long, conflicts_with = "keep_every_pair")]
+    pub max_time_stretch: Option<f64>,
+    /// Train on every pair, whatever its time map (the paper preset's default).
+    #[arg(long)]
+    pub keep_every_pair: bool,
 }
 
 /// A progress bar per network for [`train_into`]'s callback, with the losses as its message.
@@ -151,7 +159,23 @@ pub fn run(a: TrainArgs) -> Result<()> {
     if let Some(v) = a.views {
         cfg.views = v;
     }
+    if a.max_time_stretch.is_some() {
+        cfg.max_time_stretch = a.max_time_stretch;
+    }
+    if a.keep_every_pair {
+        cfg.max_time_stretch = None;
+    }
     let which = a.only.unwrap_or(Which::All);
+    if let Some(m) = cfg.max_time_stretch {
+        let (kept, out) = skelfix::dataset::pair_quality::without_stretched_sessions(&ds, m);
+        if !out.is_empty() {
+            println!(
+                "leaving out the real pairs of subjects {out:?}, whose time maps stretch by more than {m} in the median: {} train and {} valid frames",
+                ds.frames_in(Split::Train) - kept.frames_in(Split::Train),
+                ds.frames_in(Split::Valid) - kept.frames_in(Split::Valid)
+            );
+        }
+    }
     println!(
         "training on {} ({} train / {} valid / {} test frames), preset {}",
         a.dataset.display(),

@@ -197,3 +197,61 @@ fn eval_names_the_model_of_members_and_refuses_what_it_cannot_build_first() {
     assert_eq!(info.views, skelfix::refine::drnn::Views::PlainAndMirrored);
     assert_eq!(info.dataset_fingerprint, "synthetic");
 }
+
+/// The training set with `pick`'s repetitions only (header and reps alike).
+fn subset(ds: &PairedDataset, pick: impl Fn(&PairedRep) -> bool) -> PairedDataset {
+    let reps: Vec<PairedRep> = ds.reps.iter().filter(|r| pick(r)).cloned().collect();
+    let mut header = ds.header.clone();
+    header.reps = reps.iter().map(|r| r.info.clone()).collect();
+    PairedDataset {
+        header,
+        reps,
+        fingerprint: ds.fingerprint.clone(),
+    }
+}
+
+#[test]
+fn a_session_whose_time_maps_stretch_is_left_out_of_training() {
+    // Subject 0's map stretches by 30%: with the preset's bound it trains as if absent.
+    let mut ds = dataset();
+    ds.reps[0].info.time_scale = 1.3;
+    ds.header.reps[0].time_scale = 1.3;
+    let cfg = small(TrainConfig::preset(Preset::Fast));
+    assert_eq!(cfg.max_time_stretch, Some(0.1));
+    let root = std::env::temp_dir().join(format!("skelfix-train-stretch-{}", std::process::id()));
+    let filtered = train_into(&root.join("a"), &ds, &cfg, Which::All, &mut |_| {}).unwrap();
+    let without = subset(&ds, |r| r.info.subject != 0);
+    let absent = train_into(&root.join("b"), &without, &cfg, Which::All, &mut |_| {}).unwrap();
+    assert_eq!(
+        filtered.network(NetworkKind::Pdrnn).unwrap().params,
+        absent.network(NetworkKind::Pdrnn).unwrap().params
+    );
+    assert_eq!(filtered.kalman, absent.kalman);
+    // Keeping every pair trains on it.
+    let every = TrainConfig {
+        max_time_stretch: None,
+        ..cfg.clone()
+    };
+    let kept = train_into(&root.join("c"), &ds, &every, Which::All, &mut |_| {}).unwrap();
+    assert_ne!(
+        kept.network(NetworkKind::Pdrnn).unwrap().params,
+        absent.network(NetworkKind::Pdrnn).unwrap().params
+    );
+    // A bound that would empty the validation split is refused before anything trains.
+    let mut stretched_valid = dataset();
+    for (r, h) in stretched_valid
+        .reps
+        .iter_mut()
+        .zip(&mut stretched_valid.header.reps)
+    {
+        if r.info.split == Split::Valid {
+            r.info.time_scale = 0.8;
+            h.time_scale = 0.8;
+        }
+    }
+    let e = train_into(&root.join("d"), &stretched_valid, &cfg, Which::All, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("valid split empty") && e.contains("[4, 5]"), "{e}");
+    std::fs::remove_dir_all(&root).ok();
+}

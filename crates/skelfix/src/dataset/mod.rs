@@ -1,6 +1,7 @@
 //! Paired Kinect/mocap datasets: the builder for UI-PRMD and the on-disk format.
 
 pub mod mix;
+pub mod pair_quality;
 pub mod store;
 pub mod ui_prmd;
 mod ui_prmd_align;

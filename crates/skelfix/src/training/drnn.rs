@@ -180,6 +180,12 @@ pub struct TrainConfig {
     /// How the trackers will present the input to the trained model (recorded in it).
     #[serde(default)]
     pub views: Views,
+    /// Leave out the real training and validation pairs of every subject whose time maps
+    /// (Kinect to mocap) stretch by more than this in the median (`|a - 1|`,
+    /// [`crate::dataset::pair_quality`]): a session whose clocks disagree. `fast` and
+    /// `shipped`: [`SESSION_MAX_TIME_STRETCH`]; `paper` and None keep every pair.
+    #[serde(default)]
+    pub max_time_stretch: Option<f64>,
 }
 
 /// Which training pairs the members of a model see.
@@ -203,6 +209,10 @@ fn one_member() -> usize {
 /// How far apart the seeds of consecutive members are (a network's seeds are `seed`,
 /// `seed + 1`, `seed + 2` for pDRNN, vDRNN, vDRNN+).
 pub const MEMBER_SEED_STRIDE: u64 = 10;
+
+/// The `fast` and `shipped` presets' bound on a session's median time-map stretch: UI-PRMD's
+/// subjects 2-10 lie at 0.020-0.047, subject 1 at 0.141 ([`crate::dataset::pair_quality`]).
+pub const SESSION_MAX_TIME_STRETCH: f64 = 0.1;
 
 /// Members of the `shipped` preset: measured on UI-PRMD's test subjects, the README's
 /// ensemble table.
@@ -273,6 +283,9 @@ impl TrainConfig {
             } else {
                 Views::Plain
             },
+            // Subject 1's session out of UI-PRMD training (dataset::pair_quality); the paper
+            // preset keeps every pair, as its README table was measured.
+            max_time_stretch: (preset != Preset::Paper).then_some(SESSION_MAX_TIME_STRETCH),
         }
     }
 

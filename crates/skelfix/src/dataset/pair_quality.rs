@@ -1,0 +1,145 @@
+//! Which real pairs are fit to learn from.
+//!
+//! UI-PRMD's Kinect and Vicon recorded each repetition at the same time, each at its own fixed
+//! rate, so the time map the builder fits per repetition (`t_mocap = a t_kinect + b`,
+//! [`RepInfo::time_scale`](super::RepInfo::time_scale) is `a`) should stretch by nothing. Most
+//! repetitions agree: per subject the median `|a - 1|` is 0.020-0.047 for subjects 2-10. Subject
+//! 1's is 0.141: its maps stretch both ways between exercises (0.8 for the deep squat, 1.4, the
+//! search's bound, for shoulder abduction), so its session's two clocks or segmentations
+//! disagree, and even its unstretched maps pair the Kinect with the body at another moment: a
+//! target that teaches the networks an error the sensor did not make. Leaving the whole session
+//! out of training lowered a one-member pDRNN's test APE from 31.8 to 29.6 mm; leaving out
+//! only the stretched repetitions (any subject's) reached 30.8 (the README's "Training pairs").
+
+use super::mix::is_simulated;
+use super::{PairedDataset, Split};
+use std::collections::BTreeMap;
+
+/// The set without the real training and validation pairs of every subject whose real
+/// repetitions' median stretch `|a - 1|` exceeds `max_stretch`. Simulated pairs
+/// ([`is_simulated`]) are kept: their Kinect side was made from the mocap itself, frame for
+/// frame, whatever the real pair's map. Test pairs are kept, so a model is measured on the same
+/// repetitions whatever it was trained on. Returns the set and the subjects left out.
+pub fn without_stretched_sessions(
+    ds: &PairedDataset,
+    max_stretch: f64,
+) -> (PairedDataset, Vec<u32>) {
+    let judged = |r: &super::PairedRep| r.info.split != Split::Test && !is_simulated(&r.info);
+    let mut stretch: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
+    for r in ds.reps.iter().filter(|r| judged(r)) {
+        stretch
+            .entry(r.info.subject)
+            .or_default()
+            .push((r.info.time_scale - 1.0).abs());
+    }
+    let dropped: Vec<u32> = stretch
+        .into_iter()
+        .filter(|(_, s)| {
+            let mut s = s.clone();
+            crate::math::median(&mut s).is_some_and(|m| m > max_stretch)
+        })
+        .map(|(subject, _)| subject)
+        .collect();
+    let reps: Vec<_> = ds
+        .reps
+        .iter()
+        .filter(|r| !(judged(r) && dropped.contains(&r.info.subject)))
+        .cloned()
+        .collect();
+    let mut header = ds.header.clone();
+    header.reps = reps.iter().map(|r| r.info.clone()).collect();
+    (
+        PairedDataset {
+            header,
+            reps,
+            fingerprint: ds.fingerprint.clone(),
+        },
+        dropped,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::store::{Header, FORMAT_VERSION};
+    use crate::dataset::{PairedRep, RepInfo};
+    use crate::skeleton::{Sequence, SourceInfo};
+    use crate::JointId;
+
+    fn rep(id: &str, subject: u32, split: Split, time_scale: f64) -> PairedRep {
+        let seq = Sequence::new(
+            crate::skeleton::JointMask::of(&JointId::ALL),
+            SourceInfo::default(),
+        );
+        PairedRep {
+            info: RepInfo {
+                id: id.into(),
+                exercise: 1,
+                subject,
+                repetition: 1,
+                split,
+                n_frames: 0,
+                time_scale,
+                time_offset_s: 0.0,
+                kinect_ape_m: 0.05,
+            },
+            kinect: seq.clone(),
+            mocap: seq,
+        }
+    }
+
+    #[test]
+    fn a_session_whose_maps_mostly_stretch_is_left_out_of_training_and_no_other_pair() {
+        let reps = vec![
+            // Subject 1: median stretch 0.2, out (its one unstretched pair too).
+            rep("m01_s01_e01", 1, Split::Train, 1.0),
+            rep("m01_s01_e02", 1, Split::Train, 1.2),
+            rep("m01_s01_e03", 1, Split::Train, 0.75),
+            // Its simulated copy stays: made from the mocap, frame for frame.
+            rep("m01_s01_e02_sim0", 1, Split::Train, 1.2),
+            // Subject 2: one stretched pair of three, median 0.05: stays whole.
+            rep("m01_s02_e01", 2, Split::Train, 1.3),
+            rep("m01_s02_e02", 2, Split::Train, 0.95),
+            rep("m01_s02_e03", 2, Split::Train, 1.02),
+            rep("m01_s07_e01", 7, Split::Valid, 0.97),
+            // Test pairs are never judged.
+            rep("m01_s08_e01", 8, Split::Test, 1.3),
+            rep("m01_s08_e02", 8, Split::Test, 1.3),
+        ];
+        let ds = PairedDataset {
+            header: Header {
+                format_version: FORMAT_VERSION,
+                joints: JointId::ALL.to_vec(),
+                frame_rate_hz: 30.0,
+                reps: reps.iter().map(|r| r.info.clone()).collect(),
+                config: serde_json::Value::Null,
+            },
+            reps,
+            fingerprint: "f".into(),
+        };
+        let (kept, dropped) = without_stretched_sessions(&ds, 0.1);
+        assert_eq!(dropped, [1]);
+        let ids: Vec<&str> = kept.reps.iter().map(|r| r.info.id.as_str()).collect();
+        assert_eq!(
+            ids,
+            [
+                "m01_s01_e02_sim0",
+                "m01_s02_e01",
+                "m01_s02_e02",
+                "m01_s02_e03",
+                "m01_s07_e01",
+                "m01_s08_e01",
+                "m01_s08_e02"
+            ]
+        );
+        assert_eq!(
+            kept.header.reps,
+            kept.reps.iter().map(|r| r.info.clone()).collect::<Vec<_>>()
+        );
+        assert_eq!(kept.fingerprint, ds.fingerprint);
+        // A bound above every median leaves the set whole.
+        let (whole, none) = without_stretched_sessions(&ds, 0.25);
+        assert!(none.is_empty());
+        assert_eq!(whole.reps.len(), ds.reps.len());
+    }
+}
