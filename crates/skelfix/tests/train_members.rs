@@ -249,9 +249,18 @@ fn a_session_whose_time_maps_stretch_is_left_out_of_training() {
             h.time_scale = 0.8;
         }
     }
-    let e = train_into(&root.join("d"), &stretched_valid, &cfg, Which::All, &mut |_| {})
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("valid split empty") && e.contains("[4, 5]"), "{e}");
+    let e = train_into(
+        &root.join("d"),
+        &stretched_valid,
+        &cfg,
+        Which::All,
+        &mut |_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("valid split empty") && e.contains("[4, 5]"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&root).ok();
 }

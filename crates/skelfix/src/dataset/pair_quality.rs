@@ -13,6 +13,8 @@
 
 use super::mix::is_simulated;
 use super::{PairedDataset, Split};
+use crate::{Error, Result};
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 /// The set without the real training and validation pairs of every subject whose real
@@ -56,6 +58,42 @@ pub fn without_stretched_sessions(
         },
         dropped,
     )
+}
+
+/// The pairs a training with `max_time_stretch` learns from (see [`without_stretched_sessions`];
+/// None: every pair), borrowed when none is left out. A bound that is not a finite value >= 0,
+/// or that leaves the training or validation split empty, is an error naming the subjects.
+pub fn training_pairs(
+    ds: &PairedDataset,
+    max_time_stretch: Option<f64>,
+) -> Result<Cow<'_, PairedDataset>> {
+    let Some(m) = max_time_stretch else {
+        return Ok(Cow::Borrowed(ds));
+    };
+    if !(m.is_finite() && m >= 0.0) {
+        return Err(Error::config(
+            "max_time_stretch",
+            m,
+            "must be a finite value >= 0",
+        ));
+    }
+    let (kept, out) = without_stretched_sessions(ds, m);
+    if out.is_empty() {
+        return Ok(Cow::Borrowed(ds));
+    }
+    for split in [Split::Train, Split::Valid] {
+        if ds.split(split).next().is_some() && kept.split(split).next().is_none() {
+            return Err(Error::config(
+                "max_time_stretch",
+                m,
+                format!(
+                    "leaves the {} split empty (subjects {out:?} stretch by more): raise it, or keep every pair",
+                    split.name()
+                ),
+            ));
+        }
+    }
+    Ok(Cow::Owned(kept))
 }
 
 #[cfg(test)]

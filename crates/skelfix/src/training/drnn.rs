@@ -561,6 +561,7 @@ pub fn train(
     existing: Option<Model>,
     progress: &mut dyn FnMut(&TrainProgress),
 ) -> Result<Model> {
+    let ds = &*crate::dataset::pair_quality::training_pairs(ds, cfg.max_time_stretch)?;
     let mut model = existing.unwrap_or(Model {
         dataset_fingerprint: ds.fingerprint.clone(),
         preset: cfg.preset.clone(),

@@ -2,7 +2,7 @@
 //! trackers need, refitted because it depends on the networks it was fitted with.
 
 use super::drnn::{train, MemberData, TrainConfig, TrainProgress, Which};
-use crate::dataset::pair_quality::without_stretched_sessions;
+use crate::dataset::pair_quality::training_pairs;
 use crate::dataset::{PairedDataset, Split};
 use crate::refine::drnn::{Model, NetworkKind, MAX_MEMBERS};
 use crate::refine::fusion::{FusionData, KalmanParams};
@@ -48,34 +48,7 @@ pub fn train_into(
             m.n_members()
         )));
     }
-    let filtered;
-    let ds = match cfg.max_time_stretch {
-        Some(m) if !(m.is_finite() && m >= 0.0) => {
-            return Err(Error::config(
-                "max_time_stretch",
-                m,
-                "must be a finite value >= 0",
-            ));
-        }
-        Some(m) => {
-            let (kept, out) = without_stretched_sessions(ds, m);
-            for split in [Split::Train, Split::Valid] {
-                if ds.split(split).next().is_some() && kept.split(split).next().is_none() {
-                    return Err(Error::config(
-                        "max_time_stretch",
-                        m,
-                        format!(
-                            "leaves the {} split empty (subjects {out:?} stretch by more): raise it, or keep every pair",
-                            split.name()
-                        ),
-                    ));
-                }
-            }
-            filtered = kept;
-            &filtered
-        }
-        None => ds,
-    };
+    let ds = &*training_pairs(ds, cfg.max_time_stretch)?;
     // Checked before anything trains.
     let real = (cfg.member_data == MemberData::AlternateReal && cfg.members > 1)
         .then(|| alternate_real(ds))

@@ -1,0 +1,113 @@
+//! Scratch: offline post-processing probes on a method's output (valid and test splits).
+use skelfix::dataset::{self, Split};
+use skelfix::refine::drnn::Model;
+use skelfix::refine::methods;
+use skelfix::skeleton::joints::paper_parent;
+use skelfix::skeleton::PAPER_JOINTS;
+use skelfix::Sequence;
+
+fn ape(truth: &[&Sequence], est: &[Sequence], shift: i64) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for (t, e) in truth.iter().zip(est) {
+        for (i, fe) in e.frames.iter().enumerate() {
+            let k = i as i64 + shift;
+            if k < 0 || k as usize >= t.frames.len() {
+                continue;
+            }
+            let ft = &t.frames[k as usize];
+            for j in PAPER_JOINTS {
+                if let (Some(p), Some(q)) = (fe.get(j), ft.get(j)) {
+                    s += (p - q).norm();
+                    n += 1;
+                }
+            }
+        }
+    }
+    1e3 * s / n as f64
+}
+
+fn gain(raw: &[&Sequence], est: &[Sequence], a: f64) -> Vec<Sequence> {
+    est.iter()
+        .zip(raw)
+        .map(|(e, r)| {
+            let mut o = e.clone();
+            for (fo, fr) in o.frames.iter_mut().zip(&r.frames) {
+                for j in PAPER_JOINTS {
+                    if let (Some(p), Some(q)) = (fo.get(j), fr.get(j)) {
+                        fo.set(j, q + (p - q) * a, fo.state(j));
+                    }
+                }
+            }
+            o
+        })
+        .collect()
+}
+
+fn bones(est: &[Sequence], blend: f64) -> Vec<Sequence> {
+    est.iter()
+        .map(|e| {
+            let mut o = e.clone();
+            let mut med = Vec::new();
+            for j in PAPER_JOINTS {
+                let Some(p) = paper_parent(j) else {
+                    med.push(0.0);
+                    continue;
+                };
+                let mut l: Vec<f64> = e
+                    .frames
+                    .iter()
+                    .filter_map(|f| Some((f.get(j)? - f.get(p)?).norm()))
+                    .collect();
+                l.sort_by(f64::total_cmp);
+                med.push(if l.is_empty() { 0.0 } else { l[l.len() / 2] });
+            }
+            for (fo, fe) in o.frames.iter_mut().zip(&e.frames) {
+                for (k, j) in PAPER_JOINTS.iter().enumerate() {
+                    let Some(p) = paper_parent(*j) else { continue };
+                    if let (Some(c), Some(pp), Some(pn)) = (fe.get(*j), fe.get(p), fo.get(p)) {
+                        let d = c - pp;
+                        let len = d.norm();
+                        if len > 1e-9 {
+                            let want = len + blend * (med[k] - len);
+                            fo.set(*j, pn + d * (want / len), fo.state(*j));
+                        }
+                    }
+                }
+            }
+            o
+        })
+        .collect()
+}
+
+fn main() -> skelfix::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let ds = dataset::load(std::path::Path::new(&args[0]))?;
+    let method = args[1].as_str();
+    let model = Model::shipped()?;
+    for split in [Split::Valid, Split::Test] {
+        let reps: Vec<_> = ds.split(split).collect();
+        let truth: Vec<&Sequence> = reps.iter().map(|r| &r.mocap).collect();
+        let raw: Vec<&Sequence> = reps.iter().map(|r| &r.kinect).collect();
+        let mut est = Vec::new();
+        for r in &reps {
+            let knn = Default::default();
+            let inputs = methods::BuildInputs {
+                model: Some(&model),
+                ..methods::BuildInputs::none(&knn)
+            };
+            let mut refiner = methods::build(method, inputs)?.refiner;
+            est.push(skelfix::refine::run(refiner.as_mut(), &r.kinect)?);
+        }
+        println!("== {} {}", split.name(), method);
+        for s in -3..=3 {
+            println!("shift {s:+}: {:.2}", ape(&truth, &est, s));
+        }
+        for a in [0.9, 1.0, 1.05, 1.1, 1.15, 1.2, 1.3] {
+            println!("gain {a}: {:.2}", ape(&truth, &gain(&raw, &est, a), 0));
+        }
+        for b in [0.25, 0.5, 0.75, 1.0] {
+            println!("bones {b}: {:.2}", ape(&truth, &bones(&est, b), 0));
+        }
+    }
+    Ok(())
+}
