@@ -177,6 +177,13 @@ fn variants() -> Vec<(&'static str, GuardConfig)> {
             },
         ),
         (
+            "follow .6",
+            GuardConfig {
+                correction_follow: 0.6,
+                ..d()
+            },
+        ),
+        (
             "follow .5",
             GuardConfig {
                 correction_follow: 0.5,

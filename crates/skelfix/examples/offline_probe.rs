@@ -1,4 +1,11 @@
-//! Scratch: offline post-processing probes on a method's output (valid and test splits).
+//! Three offline corrections one might put after a method, measured on the validation and
+//! test subjects (APE mm): the output shifted by -3..3 frames against the mocap (a constant
+//! latency between the two sides), the correction raw -> output scaled by a gain (networks
+//! trained on a mean-square loss shrink toward zero), and every bone brought toward the
+//! recording's median length (mocap bones do not change length). With the shipped model none
+//! helps kf-bi on the validation subject: shift 0, gain 1 and no bone pass are best (README,
+//! "Offline and fixed-lag methods").
+//! `cargo run --release -p skelfix --example offline_probe -- DATASET METHOD [MODEL|shipped]`
 use skelfix::dataset::{self, Split};
 use skelfix::refine::drnn::Model;
 use skelfix::refine::methods;
@@ -6,6 +13,7 @@ use skelfix::skeleton::joints::paper_parent;
 use skelfix::skeleton::PAPER_JOINTS;
 use skelfix::Sequence;
 
+/// APE (mm) of `est` frame t against the truth's frame t + `shift`.
 fn ape(truth: &[&Sequence], est: &[Sequence], shift: i64) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
     for (t, e) in truth.iter().zip(est) {
@@ -26,6 +34,7 @@ fn ape(truth: &[&Sequence], est: &[Sequence], shift: i64) -> f64 {
     1e3 * s / n as f64
 }
 
+/// `raw + a (est - raw)`: the method's correction scaled by `a`.
 fn gain(raw: &[&Sequence], est: &[Sequence], a: f64) -> Vec<Sequence> {
     est.iter()
         .zip(raw)
@@ -43,6 +52,8 @@ fn gain(raw: &[&Sequence], est: &[Sequence], a: f64) -> Vec<Sequence> {
         .collect()
 }
 
+/// Every paper bone's length moved `blend` of the way to the recording's median, each joint
+/// hung from its parent's new position along the method's own bone direction.
 fn bones(est: &[Sequence], blend: f64) -> Vec<Sequence> {
     est.iter()
         .map(|e| {
@@ -83,7 +94,10 @@ fn main() -> skelfix::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let ds = dataset::load(std::path::Path::new(&args[0]))?;
     let method = args[1].as_str();
-    let model = Model::shipped()?;
+    let model = match args.get(2).map(String::as_str) {
+        None | Some("shipped") => Model::shipped()?,
+        Some(dir) => Model::load(std::path::Path::new(dir))?,
+    };
     for split in [Split::Valid, Split::Test] {
         let reps: Vec<_> = ds.split(split).collect();
         let truth: Vec<&Sequence> = reps.iter().map(|r| &r.mocap).collect();
