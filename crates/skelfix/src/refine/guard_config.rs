@@ -39,9 +39,10 @@ pub struct GuardConfig {
     /// a step (dimensionless, >= 0): `|Δc| <= follow |ΔS| + drift dt`. A joint that does not
     /// move cannot have its correction move it (the network's correction of a still leg
     /// changes whenever the arms move); a moving joint takes up its correction as fast as it
-    /// moves. `f64::INFINITY` turns the limit off. 0.7 (1 before the shipped model averaged
-    /// members) was chosen on the cross-domain suite with that model: 1 check worse than raw
-    /// against 5 at 1, UI-PRMD test APE 29.2 against 29.0 mm (README, the guard's rows).
+    /// moves. `f64::INFINITY` turns the limit off. 0.6 was chosen on the cross-domain suite
+    /// with the shipped model (four members, subject 1's session left out of training): 1
+    /// check worse than raw against 2 at 0.7 and 2 at 0.5, UI-PRMD test APE 27.9 against 27.8
+    /// mm at 0.7 (README, the guard's rows; 1 before the model averaged members, then 0.7).
     pub correction_follow: f64,
     /// The change a correction may make per second whatever the joint does (m/s), so a
     /// still joint's correction still converges, slowly, on the network's.
@@ -90,7 +91,7 @@ impl Default for GuardConfig {
             warmup_s: 1.0,
             still_speed_m_per_s: 0.15,
             still_time_s: 1.0,
-            correction_follow: 0.7,
+            correction_follow: 0.6,
             correction_drift_m_per_s: 0.002,
             follow_velocity_time_s: 0.3,
             follow_velocity_below_m_per_s: Some(0.08),

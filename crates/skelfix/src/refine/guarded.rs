@@ -23,7 +23,7 @@
 //!    `still_time_s` for a joint the safe filter holds still, fading out by
 //!    `still_speed_m_per_s`. The weights change slowly: a fast change of `w` would itself move
 //!    the joint by `Δw |L - S|`. And a correction may change per step by at most
-//!    `correction_follow |ΔS| + correction_drift dt` (follow 0.7: 70% of what the joint
+//!    `correction_follow |ΔS| + correction_drift dt` (follow 0.6: 60% of what the joint
 //!    itself moved): the networks' correction of a standing leg changes whenever the arms
 //!    move (a still ankle moved 5.9 mm more than raw on the Kinect v1 recordings without this
 //!    bound, 1.1 mm with it and the relaxed bone pass). While a joint's averaged speed is below
