@@ -167,12 +167,19 @@ pub fn run(a: TrainArgs) -> Result<()> {
     }
     let which = a.only.unwrap_or(Which::All);
     if let Some(m) = cfg.max_time_stretch {
-        let (kept, out) = skelfix::dataset::pair_quality::without_stretched_sessions(&ds, m);
+        use skelfix::dataset::pair_quality::{is_left_out, stretched_sessions};
+        let out = stretched_sessions(&ds, m);
         if !out.is_empty() {
+            let left_out = |split| -> usize {
+                ds.split(split)
+                    .filter(|r| is_left_out(&r.info, &out))
+                    .map(|r| r.kinect.len())
+                    .sum()
+            };
             println!(
                 "leaving out the real pairs of subjects {out:?}, whose time maps stretch by more than {m} in the median: {} train and {} valid frames",
-                ds.frames_in(Split::Train) - kept.frames_in(Split::Train),
-                ds.frames_in(Split::Valid) - kept.frames_in(Split::Valid)
+                left_out(Split::Train),
+                left_out(Split::Valid)
             );
         }
     }

@@ -9,7 +9,7 @@
 //! adds views of each recording to each model (m: mirrored, a number: turned by that many
 //! degrees about the camera's vertical), each refined, brought back and averaged in.
 
-use skelfix::dataset::{self, Split};
+use skelfix::dataset::{self, PairedRep, Split};
 use skelfix::math::Vec3;
 use skelfix::refine::drnn::Model;
 use skelfix::refine::{methods, Refiner};
@@ -148,6 +148,17 @@ fn print_row(name: &str, s: &Stats) {
     );
 }
 
+/// Each test repetition's key (subject, exercise), its mocap and the method's output for it.
+fn rows_of<'a>(
+    test: &[&'a PairedRep],
+    outs: &[Sequence],
+) -> Vec<((u32, u32), &'a Sequence, Sequence)> {
+    test.iter()
+        .zip(outs)
+        .map(|(r, o)| ((r.info.subject, r.info.exercise), &r.mocap, o.clone()))
+        .collect()
+}
+
 fn mm((sum, n): (f64, usize)) -> f64 {
     1e3 * sum / n.max(1) as f64
 }
@@ -228,12 +239,7 @@ fn main() -> skelfix::Result<()> {
             }
             outs.push(out);
         }
-        let rows: Vec<((u32, u32), &Sequence, Sequence)> = test
-            .iter()
-            .zip(&outs)
-            .map(|(r, o)| ((r.info.subject, r.info.exercise), &r.mocap, o.clone()))
-            .collect();
-        let s = evaluate(&rows);
+        let s = evaluate(&rows_of(&test, &outs));
         print_row(m, &s);
         runs.push(outs);
     }
@@ -253,12 +259,7 @@ fn main() -> skelfix::Result<()> {
                 }
             }
         }
-        let rows: Vec<((u32, u32), &Sequence, Sequence)> = test
-            .iter()
-            .zip(&mean)
-            .map(|(r, o)| ((r.info.subject, r.info.exercise), &r.mocap, o.clone()))
-            .collect();
-        let s = evaluate(&rows);
+        let s = evaluate(&rows_of(&test, &mean));
         print_row(&format!("mean of {}", runs.len()), &s);
     }
     Ok(())

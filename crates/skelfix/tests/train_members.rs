@@ -198,18 +198,6 @@ fn eval_names_the_model_of_members_and_refuses_what_it_cannot_build_first() {
     assert_eq!(info.dataset_fingerprint, "synthetic");
 }
 
-/// The training set with `pick`'s repetitions only (header and reps alike).
-fn subset(ds: &PairedDataset, pick: impl Fn(&PairedRep) -> bool) -> PairedDataset {
-    let reps: Vec<PairedRep> = ds.reps.iter().filter(|r| pick(r)).cloned().collect();
-    let mut header = ds.header.clone();
-    header.reps = reps.iter().map(|r| r.info.clone()).collect();
-    PairedDataset {
-        header,
-        reps,
-        fingerprint: ds.fingerprint.clone(),
-    }
-}
-
 #[test]
 fn a_session_whose_time_maps_stretch_is_left_out_of_training() {
     // Subject 0's map stretches by 30%: with the preset's bound it trains as if absent.
@@ -220,7 +208,7 @@ fn a_session_whose_time_maps_stretch_is_left_out_of_training() {
     assert_eq!(cfg.max_time_stretch, Some(0.1));
     let root = std::env::temp_dir().join(format!("skelfix-train-stretch-{}", std::process::id()));
     let filtered = train_into(&root.join("a"), &ds, &cfg, Which::All, &mut |_| {}).unwrap();
-    let without = subset(&ds, |r| r.info.subject != 0);
+    let without = ds.only(|r| r.info.subject != 0);
     let absent = train_into(&root.join("b"), &without, &cfg, Which::All, &mut |_| {}).unwrap();
     assert_eq!(
         filtered.network(NetworkKind::Pdrnn).unwrap().params,

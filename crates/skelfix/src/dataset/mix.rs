@@ -170,19 +170,7 @@ pub fn is_simulated(info: &RepInfo) -> bool {
 
 /// The set without its simulated repetitions ([`is_simulated`]): a mixed set's real pairs.
 pub fn real_only(ds: &PairedDataset) -> PairedDataset {
-    let reps: Vec<_> = ds
-        .reps
-        .iter()
-        .filter(|r| !is_simulated(&r.info))
-        .cloned()
-        .collect();
-    let mut header = ds.header.clone();
-    header.reps = reps.iter().map(|r| r.info.clone()).collect();
-    PairedDataset {
-        header,
-        reps,
-        fingerprint: ds.fingerprint.clone(),
-    }
+    ds.only(|r| !is_simulated(&r.info))
 }
 
 /// One simulated pair on the truth's clock: the stream resampled at the truth's frame times,

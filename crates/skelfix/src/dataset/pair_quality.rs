@@ -12,52 +12,53 @@
 //! only the stretched repetitions (any subject's) reached 30.8 (the README's "Training pairs").
 
 use super::mix::is_simulated;
-use super::{PairedDataset, Split};
+use super::{PairedDataset, RepInfo, Split};
 use crate::{Error, Result};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 
-/// The set without the real training and validation pairs of every subject whose real
-/// repetitions' median stretch `|a - 1|` exceeds `max_stretch`. Simulated pairs
-/// ([`is_simulated`]) are kept: their Kinect side was made from the mocap itself, frame for
-/// frame, whatever the real pair's map. Test pairs are kept, so a model is measured on the same
-/// repetitions whatever it was trained on. Returns the set and the subjects left out.
-pub fn without_stretched_sessions(
-    ds: &PairedDataset,
-    max_stretch: f64,
-) -> (PairedDataset, Vec<u32>) {
-    let judged = |r: &super::PairedRep| r.info.split != Split::Test && !is_simulated(&r.info);
+/// The subjects whose real training and validation repetitions' median stretch `|a - 1|`
+/// exceeds `max_stretch`, in order.
+pub fn stretched_sessions(ds: &PairedDataset, max_stretch: f64) -> Vec<u32> {
     let mut stretch: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
-    for r in ds.reps.iter().filter(|r| judged(r)) {
+    for r in ds.reps.iter().filter(|r| is_judged(&r.info)) {
         stretch
             .entry(r.info.subject)
             .or_default()
             .push((r.info.time_scale - 1.0).abs());
     }
-    let dropped: Vec<u32> = stretch
+    stretch
         .into_iter()
-        .filter(|(_, s)| {
-            let mut s = s.clone();
-            crate::math::median(&mut s).is_some_and(|m| m > max_stretch)
+        .filter_map(|(subject, mut s)| {
+            crate::math::median(&mut s)
+                .is_some_and(|m| m > max_stretch)
+                .then_some(subject)
         })
-        .map(|(subject, _)| subject)
-        .collect();
-    let reps: Vec<_> = ds
-        .reps
-        .iter()
-        .filter(|r| !(judged(r) && dropped.contains(&r.info.subject)))
-        .cloned()
-        .collect();
-    let mut header = ds.header.clone();
-    header.reps = reps.iter().map(|r| r.info.clone()).collect();
-    (
-        PairedDataset {
-            header,
-            reps,
-            fingerprint: ds.fingerprint.clone(),
-        },
-        dropped,
-    )
+        .collect()
+}
+
+/// Whether a repetition is judged by its time map: a real training or validation pair.
+/// Simulated pairs ([`is_simulated`]) are not: their Kinect side was made from the mocap
+/// itself, frame for frame, whatever the real pair's map. Test pairs are not, so a model is
+/// measured on the same repetitions whatever it was trained on.
+fn is_judged(info: &RepInfo) -> bool {
+    info.split != Split::Test && !is_simulated(info)
+}
+
+/// Whether a repetition is left out with the sessions of `subjects`.
+pub fn is_left_out(info: &RepInfo, subjects: &[u32]) -> bool {
+    is_judged(info) && subjects.contains(&info.subject)
+}
+
+/// The set without the real training and validation pairs of every subject whose median
+/// stretch exceeds `max_stretch` ([`stretched_sessions`], [`is_left_out`]), and those
+/// subjects.
+pub fn without_stretched_sessions(
+    ds: &PairedDataset,
+    max_stretch: f64,
+) -> (PairedDataset, Vec<u32>) {
+    let out = stretched_sessions(ds, max_stretch);
+    (ds.only(|r| !is_left_out(&r.info, &out)), out)
 }
 
 /// The pairs a training with `max_time_stretch` learns from (see [`without_stretched_sessions`];
@@ -77,10 +78,12 @@ pub fn training_pairs(
             "must be a finite value >= 0",
         ));
     }
-    let (kept, out) = without_stretched_sessions(ds, m);
+    // Judged before anything is copied: the training of each member asks again.
+    let out = stretched_sessions(ds, m);
     if out.is_empty() {
         return Ok(Cow::Borrowed(ds));
     }
+    let kept = ds.only(|r| !is_left_out(&r.info, &out));
     for split in [Split::Train, Split::Valid] {
         if ds.split(split).next().is_some() && kept.split(split).next().is_none() {
             return Err(Error::config(
@@ -100,7 +103,7 @@ pub fn training_pairs(
 mod tests {
     use super::*;
     use crate::dataset::store::{Header, FORMAT_VERSION};
-    use crate::dataset::{PairedRep, RepInfo};
+    use crate::dataset::PairedRep;
     use crate::skeleton::{Sequence, SourceInfo};
     use crate::JointId;
 

@@ -109,6 +109,18 @@ impl PairedDataset {
     pub fn frames_in(&self, s: Split) -> usize {
         self.split(s).map(|r| r.kinect.len()).sum()
     }
+    /// The set with the repetitions `keep` accepts (header and pairs alike), under the same
+    /// fingerprint: a view of the same data file.
+    pub fn only(&self, keep: impl Fn(&PairedRep) -> bool) -> PairedDataset {
+        let reps: Vec<PairedRep> = self.reps.iter().filter(|r| keep(r)).cloned().collect();
+        let mut header = self.header.clone();
+        header.reps = reps.iter().map(|r| r.info.clone()).collect();
+        PairedDataset {
+            header,
+            reps,
+            fingerprint: self.fingerprint.clone(),
+        }
+    }
 }
 
 /// FNV-1a, 64 bit.
